@@ -1,0 +1,126 @@
+"""The ``gnc`` command.
+
+    gnc run scenarios/<name>.yaml [--set node.param=value ...] [--duration S] [--seed N] [--out DIR]
+    gnc validate scenarios/<name>.yaml [--set ...]
+    gnc bench [--hours H]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+from gnc_nodes.scenario import ScenarioError, expand, load_scenario
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a value: node.param=value (e.g. lidar.rate_hz=1) or any "
+                        "scenario path (e.g. body.density_kg_m3=2000); repeatable")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated duration [s]")
+    p.add_argument("--seed", type=int, default=None, help="random seed")
+
+
+def run_scenario_file(scenario_path, overrides=(), duration_s=None, seed=None, out=None,
+                      progress=True, wall_timeout_s=None) -> tuple[Path, dict]:
+    """Validate, run and post-process one scenario; returns (run dir, summary)."""
+    from gnc_nodes.analysis.bag_reader import read_run
+    from gnc_nodes.analysis.plots import make_plots
+    from gnc_nodes.analysis.summary import summarize
+    from gnc_nodes.runner import run_graph
+
+    scenario, base = load_scenario(scenario_path, overrides, duration_s, seed)
+    expanded = expand(scenario, base)
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S.%fZ")
+    run_dir = Path(out) if out else Path("bags") / f"{scenario.name}-{stamp}"
+    if run_dir.exists() and any(run_dir.iterdir()):
+        raise SystemExit(f"gnc run: output directory {run_dir} exists and is not empty")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "scenario.yaml").write_text(
+        _dump_yaml(scenario.model_dump(by_alias=True, exclude_none=True)))
+    expanded.node_params["recorder"]["output_dir"] = str(run_dir.resolve())
+    fq = expanded.info["node_names"]
+    if progress:
+        print(f"gnc run: {scenario.name} — {scenario.duration_s / 3600:.2f} h simulated, "
+              f"{len(fq)} nodes, output {run_dir}", file=sys.stderr)
+    result = run_graph(expanded.node_params, fq, run_dir, scenario.duration_s,
+                       scenario.start_time_s, progress=progress, wall_timeout_s=wall_timeout_s)
+    info = dict(expanded.info, wall_time_s=result.wall_time_s, run_ok=result.ok,
+                interrupted=result.interrupted, failures=result.failures)
+    summary: dict = {"scenario": scenario.name, "run_ok": result.ok,
+                     "interrupted": result.interrupted, "failures": result.failures}
+    bag = run_dir / "run.mcap"
+    if bag.exists():
+        run = read_run(run_dir)
+        summary = summarize(run, info)
+        summary.update({"run_ok": result.ok, "interrupted": result.interrupted,
+                        "failures": result.failures})
+        summary["plots"] = [str(p) for p in make_plots(run, run_dir, info)]
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    for failure in result.failures:
+        print(f"gnc run: {failure}", file=sys.stderr)
+    return run_dir, summary
+
+
+def _dump_yaml(data) -> str:
+    import yaml
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+def _print_summary(run_dir: Path, summary: dict) -> None:
+    keys = ["run_ok", "sim_duration_s", "wall_time_s", "real_time_factor", "impact", "escape",
+            "delta_v_total_m_s", "delta_v_per_day_m_s", "ideal_delta_v_per_day_m_s",
+            "position_error_rms_m", "velocity_error_rms_m_s", "fraction_inside_3sigma",
+            "jacobi_drift_m2_s2"]
+    print(f"run folder: {run_dir}")
+    for k in keys:
+        if k in summary:
+            print(f"  {k:28s} {summary[k]}")
+    print(f"  full summary: {run_dir / 'summary.json'}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="gnc", description="Small-body GNC emulation on ROS 2")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_run = sub.add_parser("run", help="run a scenario graph and record it")
+    _scenario_args(p_run)
+    p_run.add_argument("--out", default=None, help="run folder (default bags/<scenario>-<UTC>)")
+    p_run.add_argument("--quiet", action="store_true", help="no progress line")
+    p_val = sub.add_parser("validate", help="validate a scenario without running it")
+    _scenario_args(p_val)
+    p_bench = sub.add_parser("bench", help="benchmarks: gravity models and the full graph")
+    p_bench.add_argument("--hours", type=float, default=24.0, help="simulated hours of the "
+                         "Itokawa hovering graph benchmark")
+    p_bench.add_argument("--shape", default=None, help="Itokawa OBJ file (default: shared data)")
+    args = parser.parse_args(argv)
+
+    try:
+        if args.command == "validate":
+            scenario, base = load_scenario(args.scenario, args.overrides, args.duration, args.seed)
+            expanded = expand(scenario, base)
+            print(f"{args.scenario}: valid ({len(expanded.node_params)} nodes, "
+                  f"ZVS {expanded.info['zvs_type']}, h0 = {expanded.info['altitude_target_m']:.1f} m)")
+            return 0
+        if args.command == "run":
+            run_dir, summary = run_scenario_file(args.scenario, args.overrides, args.duration,
+                                                 args.seed, args.out, progress=not args.quiet)
+            _print_summary(run_dir, summary)
+            return 0 if summary.get("run_ok") else 1
+        if args.command == "bench":
+            from gnc_nodes.bench import main as bench_main
+            return bench_main(args)
+    except ScenarioError as exc:
+        print(f"gnc {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except FileNotFoundError as exc:
+        print(f"gnc {args.command}: {exc}", file=sys.stderr)
+        return 2
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

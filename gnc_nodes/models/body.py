@@ -1,0 +1,70 @@
+"""A small body: shape, constant-density gravity and uniform spin, built from a configuration.
+
+Every node that needs the body (truth, sensors, onboard filter and guidance) builds it
+through :func:`make_body` from the same scenario block, so all of them agree on the
+body-fixed frame: for a polyhedron the mesh is re-centred on its centre of mass and rotated
+to its principal axes (+z maximum, +x minimum moment of inertia; Broschart 2006 §0).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gnc_nodes.models.gravity import EllipsoidGravity, PointMassGravity, PolyhedronGravity
+from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
+from gnc_nodes.models.shape import Ellipsoid, Polyhedron
+
+BODY_MODELS = ("ellipsoid", "polyhedron", "point_mass")
+
+
+@dataclass
+class SmallBody:
+    name: str
+    model: str
+    shape: object  # Ellipsoid or Polyhedron (point mass: a sphere of the given radius)
+    gravity: object
+    spin_rate: float  # [rad/s] about body +z
+    dynamics: RotatingBodyDynamics
+
+    @property
+    def gm(self) -> float:
+        return float(self.gravity.mu)
+
+
+def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.5),
+              shape_file: str = "", density_kg_m3: float = 1900.0, spin_period_s: float = 43675.2,
+              gm_m3_s2: float = 0.0, radius_m: float = 0.0) -> SmallBody:
+    """Build the body; raises ValueError / FileNotFoundError with a specific message."""
+    if model not in BODY_MODELS:
+        raise ValueError(f"unknown body model {model!r}; expected one of {', '.join(BODY_MODELS)}")
+    if spin_period_s <= 0:
+        raise ValueError("spin_period_s must be > 0")
+    spin_rate = 2.0 * math.pi / spin_period_s
+    if model == "polyhedron":
+        path = Path(shape_file).expanduser()
+        if not shape_file or not path.is_file():
+            raise FileNotFoundError(f"body shape file not found: {shape_file!r}")
+        shape = Polyhedron.from_obj(str(path)).principal_frame()[0]
+        gravity = PolyhedronGravity(shape, density_kg_m3)
+    elif model == "ellipsoid":
+        a, b, c = (float(s) for s in semi_axes_m)
+        shape = Ellipsoid(a, b, c)
+        gravity = EllipsoidGravity(a, b, c, density_kg_m3)
+    else:
+        a, b, c = (float(s) for s in semi_axes_m)
+        shape = Ellipsoid(a, b, c) if radius_m <= 0 else Ellipsoid(radius_m, radius_m, radius_m)
+        mu = gm_m3_s2 if gm_m3_s2 > 0 else EllipsoidGravity(a, b, c, density_kg_m3).mu
+        gravity = PointMassGravity(mu)
+    return SmallBody(name=name, model=model, shape=shape, gravity=gravity, spin_rate=spin_rate,
+                     dynamics=RotatingBodyDynamics(gravity, spin_rate))
+
+
+def radial_altitude(body: SmallBody, r: np.ndarray) -> np.ndarray:
+    """[m] distance from r (N,3) to the surface along -r (NaN if inside or no hit)."""
+    r = np.atleast_2d(r)
+    d = -r / np.linalg.norm(r, axis=1, keepdims=True)
+    ranges, _ = body.shape.ray_cast(r, d)
+    return ranges

@@ -1,0 +1,90 @@
+"""guidance: GDTS hovering with open-loop cancellation and an altitude dead-band
+(Broschart 2006 §4.3), with fixed-duration burns computed at the predicted crossing
+(Eq. 5.45). After the estimate of frame k it publishes the thrust command for frame k+1.
+See docs/nodes.md.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from gnc_msgs.msg import GuidanceStatus, NavEstimate, ThrustBurn, ThrustCommand
+from gnc_nodes.flight.hover_guidance import HoverGuidance
+from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
+from gnc_nodes.nodes.params import declare_body, declare_vector
+
+MODES = ("gdts_hover",)
+
+
+class Guidance(LockstepNode):
+    def __init__(self):
+        super().__init__("guidance")
+        body = declare_body(self)
+        self.declare_parameter("mode", "gdts_hover")
+        self.declare_parameter("frame_length_s", 60.0)
+        self.declare_parameter("deadband_half_width_m", 10.0)
+        self.declare_parameter("thrust_to_gravity_ratio", 80.0)
+        self.declare_parameter("duration_s", 86400.0)
+        self.declare_parameter("start_time_s", 0.0)
+        r0 = declare_vector(self, "hover_point_m", [0.0, 0.0, 500.0])
+        self.mode = self.get_parameter("mode").value
+        if self.mode not in MODES:
+            raise ValueError(f"unknown guidance mode {self.mode!r}; available: {', '.join(MODES)}")
+        self.frame_length = self.get_parameter("frame_length_s").value
+        self.t_final = (self.get_parameter("start_time_s").value
+                        + self.get_parameter("duration_s").value)
+        self.law = HoverGuidance(body.gravity, body.spin_rate, body.shape, r0,
+                                 gamma_m=self.get_parameter("deadband_half_width_m").value,
+                                 k_thrust=self.get_parameter("thrust_to_gravity_ratio").value,
+                                 dynamics=body.dynamics)
+        self.delta_v_total = 0.0
+        self.pub_cmd = self.counted_publisher(ThrustCommand, "guidance/thrust_command")
+        self.pub_status = self.counted_publisher(GuidanceStatus, "guidance/status")
+        self.add_input("estimate", NavEstimate, "nav/estimate")
+
+    def on_frame(self, tick, inputs) -> None:
+        if tick.final:
+            return  # nothing flies after the last frame
+        est = inputs["estimate"]
+        x = np.frombuffer(est.state, dtype=np.float64)
+        P = np.frombuffer(est.covariance, dtype=np.float64).reshape(6, 6)
+        t_start = tick.t_end_s
+        t_end = min(t_start + self.frame_length, self.t_final)
+        plan = self.law.plan_frame(t_start, t_end, x, P)
+        self.delta_v_total += plan.status.delta_v_mps
+
+        cmd = ThrustCommand()
+        stamp_from_seconds(cmd.header.stamp, t_start)
+        cmd.header.frame_id = self.frame_id
+        cmd.frame = tick.frame + 1
+        cmd.t_start_s, cmd.t_end_s = t_start, t_end
+        ol = cmd.open_loop_acceleration
+        ol.x, ol.y, ol.z = (float(c) for c in plan.open_loop_acc)
+        burns = []
+        for b in plan.burns:
+            m = ThrustBurn()
+            m.start_time_s, m.duration_s = float(b.start_s), float(b.duration_s)
+            m.acceleration.x, m.acceleration.y, m.acceleration.z = (float(c) for c in b.acc)
+            burns.append(m)
+        cmd.burns = burns
+        self.pub_cmd.publish(cmd)
+
+        st = GuidanceStatus()
+        st.header = cmd.header
+        st.frame = cmd.frame
+        st.mode = self.mode
+        st.zvs_type = plan.status.zvs_type
+        st.altitude_estimate = float(plan.status.altitude_est_m)
+        st.altitude_target = float(self.law.setup.h0)
+        st.deadband_half_width = float(self.law.setup.gamma)
+        st.predicted_crossing_s = float(plan.status.crossing_time_s)
+        st.burns_planned = int(plan.status.n_burns)
+        st.delta_v_commanded_total = float(self.delta_v_total)
+        self.pub_status.publish(st)
+
+
+def main(args=None):
+    run_node(Guidance, args)
+
+
+if __name__ == "__main__":
+    main()

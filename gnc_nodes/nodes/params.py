@@ -1,0 +1,37 @@
+"""ROS parameter families shared by several nodes (one declaration per concept)."""
+from __future__ import annotations
+
+import array
+
+import numpy as np
+
+from gnc_nodes.models.body import SmallBody, make_body
+
+BODY_PARAMETERS = {
+    "body.name": "itokawa_ellipsoid",
+    "body.model": "ellipsoid",          # ellipsoid | polyhedron | point_mass
+    "body.semi_axes_m": [267.5, 147.0, 104.5],
+    "body.shape_file": "",              # OBJ path, for model = polyhedron
+    "body.density_kg_m3": 1900.0,
+    "body.spin_period_s": 43675.2,      # 12.132 h
+    "body.gm_m3_s2": 0.0,               # point_mass only; 0 = from density and semi-axes
+}
+
+
+def declare_body(node) -> SmallBody:
+    """Declare the body.* parameters on a node and build the body they describe."""
+    values = {}
+    for name, default in BODY_PARAMETERS.items():
+        node.declare_parameter(name, default)
+        values[name.split(".", 1)[1]] = node.get_parameter(name).value
+    return make_body(values.pop("model"), **values)
+
+
+def declare_vector(node, name: str, default) -> np.ndarray:
+    node.declare_parameter(name, [float(v) for v in default])
+    return np.asarray(node.get_parameter(name).value, dtype=float)
+
+
+def to_float_array(values) -> array.array:
+    """numpy -> array('d') for float64[] message fields (about 10x faster to serialize)."""
+    return array.array("d", np.ascontiguousarray(values, dtype=np.float64).tobytes())

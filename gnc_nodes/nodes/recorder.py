@@ -1,0 +1,124 @@
+"""recorder: writes every topic of the run into one rosbag2-compatible MCAP bag.
+
+Subscriptions are raw (serialized CDR straight into the file, no deserialisation) except
+that /gnc/tick and /gnc/ack are also decoded to follow the run: once every lockstep node has
+acknowledged the final frame and the recorded count of every topic has reached the count
+its publisher reported in that acknowledgement, the bag is closed and the node exits. On
+Ctrl-C / SIGTERM the bag is closed with what has arrived, so an interrupted run still leaves
+a readable bag. See docs/nodes.md.
+"""
+from __future__ import annotations
+
+import importlib
+import time
+from pathlib import Path
+
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import deserialize_message
+
+from gnc_msgs.msg import Ack, Tick
+from gnc_nodes import graph
+from gnc_nodes.bag import BagWriter
+from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, GncNode, run_node
+
+
+def import_message(type_name: str):
+    pkg, _, name = type_name.partition("/msg/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+class Recorder(GncNode):
+    def __init__(self):
+        super().__init__("recorder")
+        self.declare_parameter("topics", [""])  # "topic|pkg/msg/Type"
+        self.declare_parameter("output_dir", "bags/recording")
+        self.declare_parameter("lockstep_nodes", [""])
+        self.declare_parameter("flush_timeout_s", 10.0)
+        self.lockstep_nodes = {n for n in self.get_parameter("lockstep_nodes").value if n}
+        self.writer = BagWriter(Path(self.get_parameter("output_dir").value))
+        self.final_frame: int | None = None
+        self.final_acks: dict[str, Ack] = {}
+        for item in self.get_parameter("topics").value:
+            if not item:
+                continue
+            topic, _, type_name = item.partition("|")
+            self.writer.add_topic(topic, type_name)
+            self.create_subscription(import_message(type_name), topic,
+                                     self._make_callback(topic), LOCKSTEP_QOS, raw=True)
+
+    def _make_callback(self, topic: str):
+        write = self.writer.write
+        if topic == graph.TICK_TOPIC:
+            def on_tick(data: bytes):
+                write(topic, data, time.time_ns())
+                tick = deserialize_message(data, Tick)
+                if tick.final:
+                    self.final_frame = tick.frame
+            return on_tick
+        if topic == graph.ACK_TOPIC:
+            def on_ack(data: bytes):
+                write(topic, data, time.time_ns())
+                ack = deserialize_message(data, Ack)
+                self.final_acks[ack.node] = ack  # the latest ack carries the latest counts
+            return on_ack
+        return lambda data: write(topic, data, time.time_ns())
+
+    def _complete(self) -> bool:
+        """All final acks in, and every reported publication recorded."""
+        if self.final_frame is None:
+            return False
+        acks = [self.final_acks.get(n) for n in self.lockstep_nodes]
+        if any(a is None or a.frame < self.final_frame for a in acks):
+            return False
+        return all(self.writer.counts.get(t, 0) >= c
+                   for a in acks for t, c in zip(a.topics, a.published_counts)
+                   if t in self.writer.counts)
+
+    def missing_report(self) -> str:
+        lines = []
+        for n in sorted(self.lockstep_nodes):
+            a = self.final_acks.get(n)
+            if a is None:
+                lines.append(f"{n}: no acknowledgement received")
+                continue
+            for t, c in zip(a.topics, a.published_counts):
+                got = self.writer.counts.get(t, 0)
+                if t in self.writer.counts and got < c:
+                    lines.append(f"{t}: recorded {got} of {c} published")
+        return "; ".join(lines) or "none"
+
+    def run(self) -> None:
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        announced = 0.0
+        started_at = time.monotonic()
+        flush_deadline = None
+        try:
+            while not self._complete():
+                executor.spin_once(timeout_sec=0.05)
+                now = time.monotonic()
+                if self.writer.counts.get(graph.TICK_TOPIC, 0) == 0:
+                    if self.publishers_matched() and now - announced > 0.2:
+                        self.announce_ready()
+                        announced = now
+                    if now - started_at > self.get_parameter("startup_timeout_s").value:
+                        raise RuntimeError("no tick from truth_sim within the start-up timeout")
+                if self.final_frame is not None:
+                    if flush_deadline is None:
+                        flush_deadline = now + self.get_parameter("flush_timeout_s").value
+                    elif now > flush_deadline:
+                        raise RuntimeError("bag incomplete at the end of the run: "
+                                           + self.missing_report())
+        finally:
+            self.writer.close()
+            self.get_logger().info(
+                f"bag closed: {self.writer.path} ({sum(self.writer.counts.values())} messages)")
+
+
+def main(args=None):
+    # rclpy turns SIGINT and SIGTERM into a shutdown; run()'s finally closes the bag.
+    run_node(Recorder, args)
+
+
+if __name__ == "__main__":
+    main()

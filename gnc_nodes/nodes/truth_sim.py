@@ -1,0 +1,217 @@
+"""truth_sim: the real world and the clock master of the lockstep protocol.
+
+Integrates the body-fixed two-body equations of motion of a uniformly rotating small body
+(Broschart 2006 Eq. 2.14) frame by frame with the thrust that guidance commanded for the
+frame (executed with errors), and publishes per frame: the Tick, the trajectory segment
+(knots for Hermite interpolation, which the sensors sample), the spacecraft state at the
+frame end (with Jacobi constant and ΔV), the body state and /clock. See docs/nodes.md.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+
+from gnc_msgs.msg import Ack, BodyState, SpacecraftState, ThrustCommand, Tick, TrajectorySegment
+from gnc_nodes import graph
+from gnc_nodes.models.body import radial_altitude
+from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, GncNode, run_node, stamp_from_seconds
+from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
+from gnc_nodes.truth.propagator import propagate
+from gnc_nodes.truth.thrusters import Burn, ExecutionErrors, delta_v, execute
+
+
+class TruthSim(GncNode):
+    def __init__(self):
+        super().__init__("truth_sim")
+        self.body = declare_body(self)
+        p = lambda name, default: (self.declare_parameter(name, default),  # noqa: E731
+                                   self.get_parameter(name).value)[1]
+        self.duration_s = p("duration_s", 86400.0)
+        self.frame_length_s = p("frame_length_s", 60.0)
+        self.t0 = p("start_time_s", 0.0)
+        self.lockstep_nodes = [n for n in p("lockstep_nodes", [""]) if n]
+        self.ready_nodes = [n for n in p("ready_nodes", [""]) if n]
+        self.ack_timeout_s = p("ack_timeout_s", 60.0)
+        self.rtol = p("integrator.rtol", 1e-10)
+        self.atol = p("integrator.atol", 1e-9)
+        self.escape_radius_m = p("escape_radius_m", 20000.0)
+        self.errors = ExecutionErrors(p("thrust.magnitude_sigma", 0.01),
+                                      p("thrust.pointing_sigma_rad", 0.0),
+                                      p("thrust.timing_sigma_s", 0.001))
+        r0 = declare_vector(self, "initial_position_m", [0.0, 0.0, 500.0])
+        v0 = declare_vector(self, "initial_velocity_m_s", [0.0, 0.0, 0.0])
+        if self.frame_length_s <= 0 or self.duration_s < 0:
+            raise ValueError("frame_length_s must be > 0 and duration_s >= 0")
+        self.y = np.concatenate([r0, v0])
+        self.t = self.t0
+        self.delta_v_total = 0.0
+        self.open_loop = np.zeros(3)
+        self.last_burns: list[Burn] = []
+        self.impact = False
+
+        sc = self.spacecraft
+        self.pub_clock = self.counted_publisher(Clock, graph.CLOCK_TOPIC)
+        self.pub_tick = self.counted_publisher(Tick, graph.TICK_TOPIC)
+        self.pub_body = self.counted_publisher(BodyState, "/truth/body")
+        self.pub_state = self.counted_publisher(SpacecraftState, f"/{sc}/truth/state")
+        self.pub_segment = self.counted_publisher(TrajectorySegment, f"/{sc}/truth/segment")
+        self.pub_ack = self.counted_publisher(Ack, graph.ACK_TOPIC)
+        self.acks: dict[int, set[str]] = {}
+        self.ready: set[str] = set()
+        self.commands: dict[int, ThrustCommand] = {}
+        self.create_subscription(Ack, graph.ACK_TOPIC, self._on_ack, LOCKSTEP_QOS)
+        self.create_subscription(Ack, graph.READY_TOPIC, lambda m: self.ready.add(m.node),
+                                 LOCKSTEP_QOS)
+        self.create_subscription(ThrustCommand, f"/{sc}/guidance/thrust_command",
+                                 lambda m: self.commands.__setitem__(m.frame, m), LOCKSTEP_QOS)
+
+    def _on_ack(self, ack: Ack) -> None:
+        self.acks.setdefault(ack.frame, set()).add(ack.node)
+
+    # --- frame work -------------------------------------------------------------------
+    def _integrate_frame(self, t_end: float, command: ThrustCommand | None):
+        """Propagate the truth to t_end with the executed command; returns the knots."""
+        if command is None:
+            ol_cmd, burns_cmd = np.zeros(3), []
+        else:
+            v = command.open_loop_acceleration
+            ol_cmd = np.array([v.x, v.y, v.z])
+            burns_cmd = [Burn(b.start_time_s, b.duration_s,
+                              np.array([b.acceleration.x, b.acceleration.y, b.acceleration.z]))
+                         for b in command.burns]
+        ol, burns = execute(ol_cmd, burns_cmd, self.t, t_end, self.errors, self.rng)
+        knots = propagate(self.body.dynamics, self.t, self.y, t_end, burns=burns, open_loop=ol,
+                          rtol=self.rtol, atol=self.atol)
+        self.delta_v_total += delta_v(ol, burns, self.t, t_end)
+        self.open_loop = ol
+        self.last_burns = burns
+        return knots
+
+    def _thrust_at(self, t: float) -> np.ndarray:
+        acc = self.open_loop.copy()
+        for b in self.last_burns:
+            if b.start_s <= t < b.end_s:
+                acc += b.acceleration
+        return acc
+
+    def _publish_frame(self, frame: int, t_start: float, knots, final: bool) -> None:
+        kt, kr, kv, ka, y_end = knots
+        t_end = float(kt[-1])
+        stamp = Time()
+        stamp_from_seconds(stamp, t_end)
+        seg = TrajectorySegment()
+        stamp_from_seconds(seg.header.stamp, t_start)
+        seg.header.frame_id = self.frame_id
+        seg.frame = frame
+        seg.spacecraft = self.spacecraft
+        seg.time_s = to_float_array(kt)
+        seg.position = to_float_array(kr)
+        seg.velocity = to_float_array(kv)
+        seg.acceleration = to_float_array(ka)
+        self.pub_segment.publish(seg)
+
+        r, v = y_end[:3], y_end[3:]
+        thrust = self._thrust_at(t_end)
+        state = SpacecraftState()
+        state.header.stamp = stamp
+        state.header.frame_id = self.frame_id
+        state.spacecraft = self.spacecraft
+        state.position.x, state.position.y, state.position.z = (float(c) for c in r)
+        state.velocity.x, state.velocity.y, state.velocity.z = (float(c) for c in v)
+        (state.thrust_acceleration.x, state.thrust_acceleration.y,
+         state.thrust_acceleration.z) = (float(c) for c in thrust)
+        state.jacobi_constant = float(self.body.dynamics.jacobi(r, v, self.open_loop))
+        state.delta_v_total = float(self.delta_v_total)
+        state.altitude = float(radial_altitude(self.body, r)[0])
+        state.in_contact = bool(self.impact)
+        self.pub_state.publish(state)
+
+        body = BodyState()
+        body.header.stamp = stamp
+        body.header.frame_id = self.frame_id
+        body.name = self.body.name
+        body.gravity_model = self.body.model
+        body.gm = self.body.gm
+        body.spin_rate = self.body.spin_rate
+        angle = self.body.spin_rate * (t_end - self.t0)
+        body.rotation_angle = float(angle)
+        body.orientation.z, body.orientation.w = float(np.sin(angle / 2)), float(np.cos(angle / 2))
+        self.pub_body.publish(body)
+
+        clock = Clock()
+        clock.clock = stamp
+        self.pub_clock.publish(clock)
+
+        tick = Tick()
+        tick.frame, tick.t_start_s, tick.t_end_s, tick.final = frame, t_start, t_end, final
+        self.pub_tick.publish(tick)
+        self.pub_ack.publish(self.make_ack(frame))
+
+    # --- main loop ----------------------------------------------------------------------
+    def _spin_until(self, executor, condition, what: str, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() > deadline:
+                raise RuntimeError(what())
+
+    def run(self) -> None:
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        startup = self.get_parameter("startup_timeout_s").value
+        self._spin_until(
+            executor,
+            lambda: self.ready.issuperset(self.ready_nodes) and self.publishers_matched(),
+            lambda: ("start-up: no ready announcement from "
+                     f"{sorted(set(self.ready_nodes) - self.ready) or 'nobody missing'}; "
+                     f"unmatched publishers: {self.unmatched_report()}"),
+            startup)
+        t_final = self.t0 + self.duration_s
+        frame = 0
+        knots = (np.array([self.t]), self.y[None, :3], self.y[None, 3:],
+                 self.body.dynamics.acceleration(self.y[:3], self.y[3:], np.zeros(3))[None, :],
+                 self.y)
+        final = self.duration_s == 0
+        while True:
+            self._publish_frame(frame, self.t, knots, final)
+            waiting = [n for n in self.lockstep_nodes if n != self.get_fully_qualified_name()]
+            self._spin_until(
+                executor,
+                lambda: (self.acks.get(frame, set()).issuperset(waiting)
+                         and (final or frame + 1 in self.commands)),
+                lambda: (f"frame {frame}: no acknowledgement within {self.ack_timeout_s:.0f} s from "
+                         f"{sorted(set(waiting) - self.acks.get(frame, set())) or '-'}"
+                         + ("" if final or frame + 1 in self.commands
+                            else "; no thrust command for the next frame from guidance")),
+                self.ack_timeout_s)
+            self.acks.pop(frame, None)
+            if final:
+                break
+            frame += 1
+            t_start = self.t
+            t_end = min(t_start + self.frame_length_s, t_final)
+            knots = self._integrate_frame(t_end, self.commands.pop(frame))
+            self.t, self.y = t_end, knots[4]
+            r = self.y[:3]
+            self.impact = bool(self.body.shape.contains(knots[1]).any())
+            escaped = float(np.linalg.norm(r)) > self.escape_radius_m
+            if self.impact:
+                self.get_logger().warning(f"impact at t = {self.t:.1f} s: ending the run")
+            if escaped:
+                self.get_logger().warning(f"escape (|r| > {self.escape_radius_m:.0f} m) at "
+                                          f"t = {self.t:.1f} s: ending the run")
+            final = self.t >= t_final - 1e-9 or self.impact or escaped
+        for _ in range(5):
+            executor.spin_once(timeout_sec=0.01)
+
+
+def main(args=None):
+    run_node(TruthSim, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,235 @@
+"""Starting a scenario graph: one OS process per node, on a private ROS domain.
+
+The runner writes each node's parameter file into the run folder, starts the recorder
+first and the clock master last, shows progress from the /gnc/tick stream, and watches the
+processes: a node that exits early is reported by name with the tail of its log, the rest
+of the graph is stopped (SIGINT, so the recorder closes the bag), and the bag is still
+post-processed. Discovery is limited to localhost and every run takes its own ROS domain
+(an exclusive lock file per domain id), so two runs on one machine never hear each other.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from gnc_nodes import graph
+
+DOMAIN_LOCK_DIR = Path(os.environ.get("GNC_DOMAIN_LOCK_DIR", "/tmp"))
+
+
+class DomainLease:
+    """Exclusive use of one ROS domain id on this machine (1..101), held via flock."""
+
+    def __init__(self, preferred: int | None = None):
+        ids = list(range(1, 102))
+        start = (preferred if preferred is not None else os.getpid()) % len(ids)
+        self._fh = None
+        for i in ids[start:] + ids[:start]:
+            fh = open(DOMAIN_LOCK_DIR / f"gnc_ros_domain_{i}.lock", "w")
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.close()
+                continue
+            self._fh, self.domain_id = fh, i
+            return
+        raise RuntimeError("no free ROS domain id (1..101) on this machine")
+
+    def release(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+
+def ros_environment(domain_id: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update({"ROS_DOMAIN_ID": str(domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", "PYTHONUNBUFFERED": "1"})
+    env.pop("ROS_STATIC_PEERS", None)
+    return env
+
+
+@dataclass
+class NodeProcess:
+    name: str  # node kind, e.g. lidar
+    fq_name: str
+    proc: subprocess.Popen
+    log_path: Path
+
+    def log_tail(self, lines: int = 12) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace").strip().splitlines()
+        except OSError:
+            return ""
+        return "\n".join("    " + ln for ln in text[-lines:])
+
+
+@dataclass
+class GraphResult:
+    ok: bool
+    interrupted: bool = False
+    failures: list[str] = field(default_factory=list)
+    wall_time_s: float = 0.0
+    frames: int = 0
+    sim_time_s: float = 0.0
+
+
+def write_param_files(node_params: dict[str, dict], fq_names: dict[str, str], out: Path
+                      ) -> dict[str, Path]:
+    """One ROS parameter file per node (the ros2 --params-file format)."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for name, params in node_params.items():
+        path = out / f"{name}.yaml"
+        path.write_text(yaml.safe_dump({fq_names[name]: {"ros__parameters": params}},
+                                       sort_keys=True))
+        files[name] = path
+    return files
+
+
+def node_command(name: str, fq_name: str, param_file: Path) -> list[str]:
+    ns, _, node = fq_name.rpartition("/")
+    cmd = [sys.executable, "-m", f"gnc_nodes.nodes.{graph.NODE_SPECS[name].executable}",
+           "--ros-args", "-r", f"__node:={node}", "--params-file", str(param_file)]
+    if ns:
+        cmd[-2:-2] = ["-r", f"__ns:={ns}"]
+    return cmd
+
+
+class Progress:
+    """One status line: simulated time, real-time factor, ETA."""
+
+    def __init__(self, duration_s: float, stream=sys.stderr, enabled: bool = True):
+        self.duration_s = duration_s
+        self.stream = stream
+        self.enabled = enabled
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.t0_wall = None
+        self.last_print = 0.0
+        self.last_fraction = -1.0
+
+    def update(self, sim_elapsed_s: float, frame: int, final: bool = False) -> None:
+        now = time.monotonic()
+        if self.t0_wall is None:
+            self.t0_wall = now
+        if not self.enabled:
+            return
+        wall = max(now - self.t0_wall, 1e-9)
+        frac = min(sim_elapsed_s / self.duration_s, 1.0) if self.duration_s else 1.0
+        if not final and now - self.last_print < (0.5 if self.tty else 5.0):
+            return
+        self.last_print = now
+        rtf = sim_elapsed_s / wall
+        eta = (self.duration_s - sim_elapsed_s) / rtf if rtf > 0 else float("nan")
+        line = (f"  sim {sim_elapsed_s / 3600:7.2f} h / {self.duration_s / 3600:.2f} h "
+                f"({100 * frac:5.1f} %)  frame {frame:6d}  {rtf:8.0f}x real time  "
+                f"ETA {eta:6.0f} s")
+        print(("\r" + line) if self.tty else line, end="" if self.tty and not final else "\n",
+              file=self.stream, flush=True)
+
+
+def _tick_observer(domain_id: int):
+    """A passive ROS participant on the run's domain that follows /gnc/tick (for progress)."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from gnc_msgs.msg import Tick
+    from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    node = rclpy.create_node("gnc_run_progress", context=ctx)
+    latest: list = []
+    node.create_subscription(Tick, graph.TICK_TOPIC, latest.append, LOCKSTEP_QOS)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    return ctx, node, executor, latest
+
+
+def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: Path,
+              duration_s: float, start_time_s: float = 0.0, progress: bool = True,
+              domain_id: int | None = None, wall_timeout_s: float | None = None) -> GraphResult:
+    """Start every node, wait for the graph to finish, report failures. Blocks."""
+    lease = DomainLease(domain_id)
+    env = ros_environment(lease.domain_id)
+    param_files = write_param_files(node_params, fq_names, run_dir / "params")
+    (run_dir / "logs").mkdir(parents=True, exist_ok=True)
+    order = ["recorder"] + [n for n in node_params if n not in ("recorder", "truth_sim")] + [
+        "truth_sim"]
+    order = [n for n in order if n in node_params]
+    ctx = node = executor = None
+    procs: list[NodeProcess] = []
+    result = GraphResult(ok=False)
+    bar = Progress(duration_s, enabled=progress)
+    t_wall0 = time.monotonic()
+    try:
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        ctx, node, executor, ticks = _tick_observer(lease.domain_id)
+        for name in order:
+            log_path = run_dir / "logs" / f"{name}.log"
+            with open(log_path, "w") as log:
+                proc = subprocess.Popen(node_command(name, fq_names[name], param_files[name]),
+                                        env=env, stdout=log, stderr=subprocess.STDOUT,
+                                        stdin=subprocess.DEVNULL, start_new_session=True)
+            procs.append(NodeProcess(name, fq_names[name], proc, log_path))
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            if ticks:
+                tick = ticks[-1]
+                ticks.clear()
+                result.frames = tick.frame
+                result.sim_time_s = tick.t_end_s - start_time_s
+                bar.update(result.sim_time_s, tick.frame, final=tick.final)
+            running = [p for p in procs if p.proc.poll() is None]
+            failed = [p for p in procs if p.proc.poll() not in (None, 0)]
+            if failed:
+                for p in failed:
+                    result.failures.append(
+                        f"node {p.fq_name} exited with code {p.proc.returncode}; log "
+                        f"{p.log_path}:\n{p.log_tail()}")
+                break
+            if not running:
+                result.ok = True
+                break
+            if wall_timeout_s is not None and time.monotonic() - t_wall0 > wall_timeout_s:
+                result.failures.append(
+                    f"wall-clock timeout of {wall_timeout_s:.0f} s; still running: "
+                    + ", ".join(p.fq_name for p in running))
+                break
+    except KeyboardInterrupt:
+        result.interrupted = True
+        result.failures.append("interrupted by the user (Ctrl-C)")
+    finally:
+        _stop_all(procs)
+        result.wall_time_s = time.monotonic() - t_wall0
+        if node is not None:
+            node.destroy_node()
+            ctx.try_shutdown()
+        lease.release()
+    return result
+
+
+def _stop_all(procs: list[NodeProcess], grace_s: float = 15.0) -> None:
+    """SIGINT everything still running (the recorder last), then SIGKILL stragglers."""
+    alive = [p for p in procs if p.proc.poll() is None]
+    for p in sorted(alive, key=lambda p: p.name == "recorder"):
+        try:
+            p.proc.send_signal(signal.SIGINT)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + grace_s
+    for p in alive:
+        try:
+            p.proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.proc.kill()
+            p.proc.wait()

@@ -1,0 +1,304 @@
+"""Scenario files: validation (before anything starts) and expansion into node parameters.
+
+A scenario is one YAML file (see scenarios/hover_demo.yaml). :func:`load_scenario` validates
+the whole file with pydantic and reports every problem with its path in the file, e.g.
+``nodes.lidar.rate_hz: Input should be greater than 0``. :func:`expand` then derives what
+each node needs (body parameters for every node that models the body, the lidar boresight
+and dead-band geometry from the hover point, the filter's initial estimate drawn from the
+seed, the lockstep wiring) so the node parameter files are complete and self-describing.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Annotated, Literal, Optional, Union
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from gnc_nodes import graph
+from gnc_nodes.nodes.lockstep import node_seed
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario: ``problems`` lists 'path: message' strings."""
+
+    def __init__(self, source: str, problems: list[str]):
+        self.problems = problems
+        super().__init__(f"invalid scenario {source}:\n  " + "\n  ".join(problems))
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class BodyConfig(_Strict):
+    name: str = "itokawa_ellipsoid"
+    model: Literal["ellipsoid", "polyhedron", "point_mass"] = "ellipsoid"
+    semi_axes_m: Vec3 = [267.5, 147.0, 104.5]
+    shape_file: str = ""
+    density_kg_m3: Positive = 1900.0
+    spin_period_s: Positive = 43675.2
+    gm_m3_s2: NonNegative = 0.0
+
+    @field_validator("semi_axes_m")
+    @classmethod
+    def _axes_positive(cls, v):
+        if any(a <= 0 for a in v):
+            raise ValueError("all semi-axes must be > 0")
+        return v
+
+
+class InitialState(_Strict):
+    offset_m: Vec3 = [0.0, 0.0, 0.0]         # truth initial position minus the hover point
+    velocity_m_s: Vec3 = [0.0, 0.0, 0.0]     # truth initial velocity (rotating frame)
+
+
+class TruthParams(_Strict):
+    thrust_magnitude_sigma: NonNegative = Field(0.01, alias="thrust.magnitude_sigma")
+    thrust_pointing_sigma_rad: NonNegative = Field(0.0, alias="thrust.pointing_sigma_rad")
+    thrust_timing_sigma_s: NonNegative = Field(0.001, alias="thrust.timing_sigma_s")
+    integrator_rtol: Annotated[float, Field(gt=0, lt=1e-3)] = Field(1e-10, alias="integrator.rtol")
+    integrator_atol: Positive = Field(1e-9, alias="integrator.atol")
+    escape_radius_m: Positive = 20000.0
+    ack_timeout_s: Positive = 60.0
+
+
+class LidarParams(_Strict):
+    rate_hz: Positive = 2.0
+    sigma_m: NonNegative = 1.0
+    max_range_m: Positive = 5000.0
+    boresight: Union[Literal["auto"], Vec3] = "auto"  # auto: -v3 at the hover point (GDTS)
+
+
+class NavcamParams(_Strict):
+    rate_hz: Positive = 0.1
+    sigma_rad: NonNegative = 1.0e-3
+
+
+class NavFilterParams(_Strict):
+    filter_type: Literal["ekf"] = "ekf"
+    sensors: list[Literal["lidar", "navcam"]] = ["lidar", "navcam"]
+    accel_noise_psd: Positive = 1.0e-12
+    gate_sigma: Positive = 5.0
+    initial_sigma: Vec6 = [5.0, 5.0, 5.0, 0.002, 0.002, 0.002]
+
+    @field_validator("initial_sigma")
+    @classmethod
+    def _sigma_positive(cls, v):
+        if any(s <= 0 for s in v):
+            raise ValueError("all initial sigmas must be > 0")
+        return v
+
+
+class GuidanceParams(_Strict):
+    mode: Literal["gdts_hover"] = "gdts_hover"
+    hover_point_m: Vec3
+    deadband_half_width_m: Positive = 10.0
+    thrust_to_gravity_ratio: Annotated[float, Field(ge=50, le=100)] = 80.0
+
+
+class RecorderParams(_Strict):
+    flush_timeout_s: Positive = 10.0
+
+
+class Nodes(_Strict):
+    truth_sim: TruthParams = TruthParams()
+    lidar: Optional[LidarParams] = None
+    navcam: Optional[NavcamParams] = None
+    nav_filter: Optional[NavFilterParams] = None
+    guidance: GuidanceParams
+    recorder: RecorderParams = RecorderParams()
+
+
+class Scenario(_Strict):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    seed: Annotated[int, Field(ge=0)] = 0
+    duration_s: Positive = 21600.0
+    frame_length_s: Annotated[float, Field(gt=0, le=3600)] = 60.0
+    start_time_s: NonNegative = 0.0
+    spacecraft: Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$")] = "sc1"
+    frame_id: str = "body_fixed"
+    body: BodyConfig = BodyConfig()
+    initial_state: InitialState = InitialState()
+    score_after_s: NonNegative = 3600.0
+    nodes: Nodes
+
+
+def _format_loc(loc) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def apply_overrides(raw: dict, overrides: list[str]) -> dict:
+    """Apply ``--set path=value`` overrides; ``node.param`` is short for ``nodes.node.param``."""
+    data = copy.deepcopy(raw)
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError("(command line)", [f"--set {item}: expected path=value"])
+        path, value = item.split("=", 1)
+        keys = path.split(".")
+        if keys[0] in Nodes.model_fields:
+            node, param = keys[0], ".".join(keys[1:])
+            if not param:
+                raise ScenarioError("(command line)", [f"--set {item}: missing parameter name"])
+            data.setdefault("nodes", {}).setdefault(node, {})
+            if data["nodes"][node] is None:
+                data["nodes"][node] = {}
+            data["nodes"][node][param] = yaml.safe_load(value)
+            continue
+        target = data
+        for k in keys[:-1]:
+            target = target.setdefault(k, {})
+        target[keys[-1]] = yaml.safe_load(value)
+    return data
+
+
+def load_scenario(path: str | Path, overrides: list[str] = (), duration_s: float | None = None,
+                  seed: int | None = None) -> tuple[Scenario, Path]:
+    """Read, override and validate a scenario file; raises ScenarioError listing every problem."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(str(path), [f"file not found: {path}"])
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ScenarioError(str(path), [f"not valid YAML: {exc}"]) from None
+    if not isinstance(raw, dict):
+        raise ScenarioError(str(path), ["top level must be a mapping"])
+    raw = apply_overrides(raw, list(overrides))
+    if duration_s is not None:
+        raw["duration_s"] = duration_s
+    if seed is not None:
+        raw["seed"] = seed
+    try:
+        scenario = Scenario.model_validate(raw)
+    except ValidationError as exc:
+        problems = [f"{_format_loc(e['loc'])}: {e['msg']}" for e in exc.errors()]
+        raise ScenarioError(str(path), problems) from None
+    problems = _semantic_checks(scenario, path.parent)
+    if problems:
+        raise ScenarioError(str(path), problems)
+    return scenario, path.parent
+
+
+def resolve_shape_file(scenario: Scenario, base_dir: Path) -> str:
+    p = Path(scenario.body.shape_file).expanduser()
+    if not p.is_absolute():
+        p = (base_dir / p).resolve()
+    return str(p)
+
+
+def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
+    problems = []
+    if s.body.model == "polyhedron":
+        if not s.body.shape_file:
+            problems.append("body.shape_file: required for model 'polyhedron'")
+        elif not Path(resolve_shape_file(s, base_dir)).is_file():
+            problems.append(f"body.shape_file: file not found: {resolve_shape_file(s, base_dir)}")
+    nf = s.nodes.nav_filter
+    if nf is not None:
+        for sensor in nf.sensors:
+            if getattr(s.nodes, sensor) is None:
+                problems.append(f"nodes.nav_filter.sensors: '{sensor}' is not a node of this scenario")
+    else:
+        problems.append("nodes.nav_filter: guidance needs a navigation filter")
+    if s.frame_length_s > s.duration_s:
+        problems.append("frame_length_s: longer than duration_s")
+    return problems
+
+
+def body_parameters(s: Scenario, base_dir: Path) -> dict:
+    b = s.body
+    return {"body.name": b.name, "body.model": b.model, "body.semi_axes_m": b.semi_axes_m,
+            "body.shape_file": resolve_shape_file(s, base_dir) if b.shape_file else "",
+            "body.density_kg_m3": b.density_kg_m3, "body.spin_period_s": b.spin_period_s,
+            "body.gm_m3_s2": b.gm_m3_s2}
+
+
+class ExpandedScenario(BaseModel):
+    """Everything the runner needs: node -> ROS parameters, and figures for the summary."""
+
+    model_config = ConfigDict(arbitrary_types_allowed=True)
+    scenario: Scenario
+    node_params: dict[str, dict]
+    info: dict
+
+
+def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
+    """Derive every node's complete parameter set; raises ScenarioError on geometric problems."""
+    from gnc_nodes.flight.hover_guidance import hover_setup
+    from gnc_nodes.models.body import make_body
+
+    bp = body_parameters(s, base_dir)
+    body = make_body(bp["body.model"], **{k.split(".", 1)[1]: v for k, v in bp.items()
+                                         if k != "body.model"})
+    g = s.nodes.guidance
+    r0 = np.array(g.hover_point_m, float)
+    if body.shape.contains(r0[None, :])[0]:
+        raise ScenarioError(s.name, ["nodes.guidance.hover_point_m: inside the body"])
+    try:
+        setup = hover_setup(body.gravity, body.spin_rate, body.shape, r0,
+                            g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics)
+    except ValueError as exc:
+        raise ScenarioError(s.name, [f"nodes.guidance.hover_point_m: {exc}"]) from None
+
+    names = [n for n in ("truth_sim", "lidar", "navcam", "nav_filter", "guidance", "recorder")
+             if getattr(s.nodes, n) is not None]
+    fq = {n: (f"/{s.spacecraft}/{n}" if graph.NODE_SPECS[n].namespaced else f"/{n}")
+          for n in names}
+    lockstep = [fq[n] for n in names if graph.NODE_SPECS[n].lockstep]
+    expected = graph.expected_subscribers(names, s.spacecraft)
+    expected_list = [f"{t}={c}" for t, c in sorted(expected.items())]
+    common = {"seed": s.seed, "spacecraft": s.spacecraft, "frame_id": s.frame_id,
+              "expected_subscribers": expected_list, "use_sim_time": True}
+
+    r_init = r0 + np.array(s.initial_state.offset_m)
+    v_init = np.array(s.initial_state.velocity_m_s)
+    params: dict[str, dict] = {}
+    t = s.nodes.truth_sim.model_dump(by_alias=True)
+    params["truth_sim"] = {**common, **bp, **t, "duration_s": s.duration_s,
+                           "frame_length_s": s.frame_length_s, "start_time_s": s.start_time_s,
+                           "initial_position_m": r_init.tolist(),
+                           "initial_velocity_m_s": v_init.tolist(),
+                           "lockstep_nodes": lockstep,
+                           "ready_nodes": [fq[n] for n in names if n != "truth_sim"]}
+    if s.nodes.lidar is not None:
+        lid = s.nodes.lidar.model_dump()
+        if lid["boresight"] == "auto":
+            lid["boresight"] = setup.s_hat.tolist()
+        params["lidar"] = {**common, **bp, **lid}
+    if s.nodes.navcam is not None:
+        params["navcam"] = {**common, **s.nodes.navcam.model_dump()}
+    nf = s.nodes.nav_filter
+    sigma = np.array(nf.initial_sigma)
+    rng = np.random.default_rng(node_seed(s.seed, "initial_estimate"))
+    x_est = np.concatenate([r_init, v_init]) + sigma * rng.standard_normal(6)
+    params["nav_filter"] = {**common, **bp, **nf.model_dump(), "initial_state": x_est.tolist(),
+                            "start_time_s": s.start_time_s}
+    params["guidance"] = {**common, **bp, **g.model_dump(), "frame_length_s": s.frame_length_s,
+                          "duration_s": s.duration_s, "start_time_s": s.start_time_s}
+    topics = graph.recorded_topics(names, s.spacecraft)
+    params["recorder"] = {**common, **s.nodes.recorder.model_dump(),
+                          "topics": [f"{k}|{v}" for k, v in topics.items()],
+                          "lockstep_nodes": lockstep}
+    info = {"scenario": s.name, "seed": s.seed, "duration_s": s.duration_s,
+            "frame_length_s": s.frame_length_s, "hover_point_m": r0.tolist(),
+            "gm": body.gm, "spin_rate": body.spin_rate, "body_model": body.model,
+            "semi_axes_m": s.body.semi_axes_m if body.model != "polyhedron" else None,
+            "nominal_acceleration_m_s2": setup.a0_norm, "altitude_target_m": setup.h0,
+            "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
+            "thrust_m_s2": setup.thrust_max,
+            "resonance_radius_m": float((body.gm / body.spin_rate**2) ** (1 / 3)),
+            "escape_radius_m": s.nodes.truth_sim.escape_radius_m,
+            "score_after_s": s.score_after_s, "spacecraft": s.spacecraft,
+            "node_names": fq, "lockstep_nodes": lockstep, "spin_period_s": s.body.spin_period_s,
+            "hover_latitude_deg": math.degrees(math.asin(r0[2] / np.linalg.norm(r0)))}
+    return ExpandedScenario(scenario=s, node_params=params, info=info)
