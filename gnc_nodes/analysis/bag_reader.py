@@ -1,0 +1,640 @@
+"""Read a recorded run (rosbag2-compatible MCAP, profile ros2, CDR) into numpy arrays.
+
+No ROS imports: messages are decoded with ``mcap`` + ``mcap_ros2``'s CDR
+decoder from the schemas stored in the bag, so a bag is readable on any
+machine with the two pure-Python packages.
+
+Conventions of every array below:
+
+* time ``t`` [s] is ``header.stamp`` (simulation time since the scenario epoch),
+  float64 ``sec + 1e-9 * nanosec``;
+* vectors are in the small-body-fixed rotating frame (``header.frame_id``),
+  SI units (m, m/s, m/s^2, m^2/s^2, rad);
+* per-frame topics are sorted by stamp (stable, so equal stamps keep log order);
+* topics absent from the bag give empty arrays of the right shape.
+
+A truncated MCAP (writer killed: no footer / summary) is read by a linear
+stream scan up to the last complete message, salvaging the complete records of
+a half-written final chunk; a :class:`TruncatedBagWarning` says how many
+messages were recovered.
+"""
+from __future__ import annotations
+
+import io
+import re
+import struct
+import warnings
+import zlib
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator, Optional
+
+import numpy as np
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import SeekingReader
+from mcap.records import Channel, Chunk, Message, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap_ros2.decoder import DecoderFactory
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+DEFAULT_BAG_NAME = "run.mcap"
+
+__all__ = [
+    "MCAP_MAGIC", "TruncatedBagWarning", "resolve_bag_path", "read_raw", "topic_counts",
+    "read_run", "RunData", "TruthData", "SegmentData", "EstimateData", "UpdateData",
+    "LidarData", "NavcamData", "GuidanceData", "ThrustData", "BodyData", "TickData",
+]
+
+
+class TruncatedBagWarning(UserWarning):
+    """The MCAP had no valid footer/summary; messages were recovered by stream reading."""
+
+
+# --------------------------------------------------------------------------- file access
+def resolve_bag_path(path) -> Path:
+    """Path of the MCAP file for ``path`` (a run directory or an ``.mcap`` file).
+
+    A directory resolves to ``run.mcap`` inside it, else to its only ``*.mcap``
+    file. Raises FileNotFoundError naming the path, ValueError if ``path`` is
+    not an MCAP file (bad magic).
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"run bag not found: {p}")
+    if p.is_dir():
+        cand = p / DEFAULT_BAG_NAME
+        if not cand.is_file():
+            found = sorted(p.glob("*.mcap"))
+            if len(found) != 1:
+                what = "no .mcap file" if not found else f"{len(found)} .mcap files and no {DEFAULT_BAG_NAME}"
+                raise FileNotFoundError(f"{what} in run directory: {p}")
+            cand = found[0]
+        p = cand
+    with open(p, "rb") as f:
+        head = f.read(len(MCAP_MAGIC))
+    if head != MCAP_MAGIC:
+        raise ValueError(f"not an MCAP file: {p} (bad magic {head[:8]!r})")
+    return p
+
+
+def _file_complete(f) -> bool:
+    """True if the file ends with magic and its footer/summary decode."""
+    f.seek(0, io.SEEK_END)
+    if f.tell() < 2 * len(MCAP_MAGIC) + 29:  # magic + footer record + magic
+        return False
+    f.seek(-len(MCAP_MAGIC), io.SEEK_END)
+    if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+        return False
+    try:
+        f.seek(0)
+        SeekingReader(f).get_summary()
+    except Exception:  # noqa: BLE001 - any decoding failure means "not a complete file"
+        return False
+    return True
+
+
+def _salvage_partial_chunk(tail: bytes) -> list:
+    """Complete Schema/Channel/Message records at the start of a half-written Chunk record.
+
+    ``tail`` starts at the opcode of the record the stream reader could not finish.
+    Compressed data is decompressed as far as it goes (zstd / lz4 streaming).
+    """
+    if len(tail) < 9 or tail[0] != Opcode.CHUNK:
+        return []
+    s = io.BytesIO(tail[9:])
+    try:
+        _start, _end, _usize, _crc, clen = struct.unpack("<QQQII", s.read(32))
+        compression = s.read(clen).decode()
+        s.read(8)  # declared compressed length: the data is cut short anyway
+    except (struct.error, UnicodeDecodeError):
+        return []
+    data = s.read()
+    try:
+        if compression == "zstd":
+            import zstandard
+            data = zstandard.ZstdDecompressor().decompressobj().decompress(data)
+        elif compression == "lz4":
+            import lz4.frame
+            data = lz4.frame.LZ4FrameDecompressor().decompress(data)
+        elif compression != "":
+            return []
+    except Exception:  # noqa: BLE001 - a corrupt tail simply yields nothing more
+        return []
+    out, pos = [], 0
+    while pos + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        body = data[pos + 9: pos + 9 + length]
+        if len(body) < length:
+            break
+        stream = ReadDataStream(io.BytesIO(body))
+        if opcode == Opcode.MESSAGE:
+            out.append(Message.read(stream, length))
+        elif opcode == Opcode.CHANNEL:
+            out.append(Channel.read(stream))
+        elif opcode == Opcode.SCHEMA:
+            out.append(Schema.read(stream))
+        pos += 9 + length
+    return out
+
+
+def _scan_truncated(f) -> list:
+    """(schema, channel, message) of every complete message, by linear stream reading."""
+    f.seek(0)
+    reader = StreamReader(f, emit_chunks=True)
+    records, good_end = [], len(MCAP_MAGIC)
+    try:
+        for rec in reader.records:
+            records.extend(breakup_chunk(rec) if isinstance(rec, Chunk) else [rec])
+            good_end = f.tell()
+    except (McapError, struct.error, ValueError, UnicodeDecodeError, zlib.error):
+        f.seek(good_end)
+        records.extend(_salvage_partial_chunk(f.read()))
+    except Exception:  # noqa: BLE001 - e.g. zstd errors on a corrupt chunk: keep what we have
+        pass
+    schemas, channels, out = {}, {}, []
+    for rec in records:
+        if isinstance(rec, Schema):
+            schemas[rec.id] = rec
+        elif isinstance(rec, Channel):
+            channels[rec.id] = rec
+        elif isinstance(rec, Message) and rec.channel_id in channels:
+            ch = channels[rec.channel_id]
+            out.append((schemas.get(ch.schema_id), ch, rec))
+    out.sort(key=lambda m: m[2].log_time)  # stable: equal log times keep file order
+    return out
+
+
+def _iter_messages(p: Path, topics=None) -> Iterator[tuple]:
+    """(schema, channel, message) of resolved bag ``p`` in log-time order.
+
+    Truncated files fall back to stream reading (warns TruncatedBagWarning).
+    """
+    with open(p, "rb") as f:
+        if _file_complete(f):
+            f.seek(0)
+            yield from SeekingReader(f).iter_messages(topics=topics, log_time_order=True)
+            return
+        msgs = _scan_truncated(f)
+    warnings.warn(
+        f"{p}: truncated MCAP (no valid footer/summary); recovered {len(msgs)} complete "
+        "messages by stream reading", TruncatedBagWarning, stacklevel=3)
+    wanted = None if topics is None else set([topics] if isinstance(topics, str) else topics)
+    for m in msgs:
+        if wanted is None or m[1].topic in wanted:
+            yield m
+
+
+def read_raw(path, topics=None) -> Iterator[tuple[str, int, bytes]]:
+    """Yield ``(topic, log_time [ns], serialized CDR bytes)`` in log-time order.
+
+    Straight from the mcap library, no decoding: for bag-equality tests.
+    ``topics``: optional topic name or iterable of names to keep. The path is
+    checked at the call (not at the first ``next``).
+    """
+    messages = _iter_messages(resolve_bag_path(path), topics)
+    return ((ch.topic, msg.log_time, bytes(msg.data)) for _schema, ch, msg in messages)
+
+
+def topic_counts(path) -> dict[str, int]:
+    """Number of messages per topic (every topic with at least one message).
+
+    Uses the summary statistics when the file is complete, else counts by reading.
+    """
+    p = resolve_bag_path(path)
+    with open(p, "rb") as f:
+        if _file_complete(f):
+            f.seek(0)
+            summary = SeekingReader(f).get_summary()
+            if summary is not None and summary.statistics is not None:
+                counts = Counter()
+                for cid, n in summary.statistics.channel_message_counts.items():
+                    counts[summary.channels[cid].topic] += n
+                return {k: int(v) for k, v in sorted(counts.items()) if v}
+    counts = Counter(ch.topic for _s, ch, _m in _iter_messages(p))
+    return dict(sorted(counts.items()))
+
+
+# --------------------------------------------------------------------------- data containers
+def _f(n=0, *shape):
+    return np.empty((n, *shape), float)
+
+
+@dataclass
+class TruthData:
+    """/<sc>/truth/state: one truth state per lockstep frame (stamped at the frame end)."""
+    t: np.ndarray = field(default_factory=_f)                       # [s]
+    frame_id: str = ""
+    r: np.ndarray = field(default_factory=lambda: _f(0, 3))         # [m] position, body-fixed
+    v: np.ndarray = field(default_factory=lambda: _f(0, 3))         # [m/s] velocity w.r.t. rotating frame
+    thrust: np.ndarray = field(default_factory=lambda: _f(0, 3))    # [m/s^2] applied thrust acceleration
+    jacobi: np.ndarray = field(default_factory=_f)                  # [m^2/s^2] Jacobi constant
+    delta_v: np.ndarray = field(default_factory=_f)                 # [m/s] cumulative delta-v
+    altitude: np.ndarray = field(default_factory=_f)                # [m] radial altitude (NaN if n/a)
+    in_contact: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class SegmentData:
+    """/<sc>/truth/segment: Hermite knots of all frames, flattened (duplicate times at discontinuities)."""
+    t: np.ndarray = field(default_factory=_f)                       # [s] knot times
+    r: np.ndarray = field(default_factory=lambda: _f(0, 3))         # [m]
+    v: np.ndarray = field(default_factory=lambda: _f(0, 3))         # [m/s]
+    a: np.ndarray = field(default_factory=lambda: _f(0, 3))         # [m/s^2] total acceleration
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class UpdateData:
+    """Per-update innovation statistics of every NavEstimate, flattened in publication order."""
+    sensor: np.ndarray = field(default_factory=lambda: np.empty(0, str))
+    time: np.ndarray = field(default_factory=_f)                    # [s] measurement time
+    nis: np.ndarray = field(default_factory=_f)                     # [-] normalised innovation squared
+    dof: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    accepted: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))  # frame of the estimate
+
+    def __len__(self):
+        return len(self.time)
+
+
+@dataclass
+class EstimateData:
+    """/<sc>/nav/estimate: filter state and covariance per frame (stamped like the truth state)."""
+    t: np.ndarray = field(default_factory=_f)                       # [s]
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    x: np.ndarray = field(default_factory=lambda: _f(0, 6))         # (N, n) state, SI
+    P: np.ndarray = field(default_factory=lambda: _f(0, 6, 6))      # (N, n, n) covariance, SI^2
+    state_names: list = field(default_factory=list)
+    filter_type: str = ""
+    frame_id: str = ""
+    updates: UpdateData = field(default_factory=UpdateData)
+    # final cumulative counts: sensor -> {"accepted", "rejected_gate", "rejected_invalid"}
+    counts: dict = field(default_factory=dict)
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class LidarData:
+    """/<sc>/lidar/ranges: altimeter samples of all frames, flattened, in time order."""
+    t: np.ndarray = field(default_factory=_f)                       # [s] measurement time
+    range: np.ndarray = field(default_factory=_f)                   # [m] measured (NaN: no return)
+    sigma: np.ndarray = field(default_factory=_f)                   # [m] 1-sigma noise
+    valid: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    true_range: np.ndarray = field(default_factory=_f)              # [m] error-free range
+    boresight: np.ndarray = field(default_factory=lambda: _f(0, 3))  # unit, body-fixed
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    sensor: str = ""
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class NavcamData:
+    """/<sc>/navcam/observations: optical directions of all frames, flattened, in time order."""
+    t: np.ndarray = field(default_factory=_f)                       # [s] image time
+    direction: np.ndarray = field(default_factory=lambda: _f(0, 3))  # unit, body centre -> s/c
+    sigma: np.ndarray = field(default_factory=_f)                   # [rad] 1-sigma per axis
+    valid: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    true_direction: np.ndarray = field(default_factory=lambda: _f(0, 3))
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    sensor: str = ""
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class GuidanceData:
+    """/<sc>/guidance/status: one status per planned frame."""
+    t: np.ndarray = field(default_factory=_f)                       # [s] header stamp
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    mode: np.ndarray = field(default_factory=lambda: np.empty(0, str))
+    zvs_type: np.ndarray = field(default_factory=lambda: np.empty(0, str))
+    altitude_estimate: np.ndarray = field(default_factory=_f)       # [m] at the frame start
+    altitude_target: np.ndarray = field(default_factory=_f)         # [m] dead-band centre h0
+    deadband_half_width: np.ndarray = field(default_factory=_f)     # [m] gamma
+    predicted_crossing_s: np.ndarray = field(default_factory=_f)    # [s] NaN if none
+    burns_planned: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    delta_v_commanded_total: np.ndarray = field(default_factory=_f)  # [m/s]
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class ThrustData:
+    """/<sc>/guidance/thrust_command: open-loop acceleration per frame, burns flattened."""
+    t: np.ndarray = field(default_factory=_f)                       # [s] time of issue
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    t_start: np.ndarray = field(default_factory=_f)                 # [s] frame start
+    t_end: np.ndarray = field(default_factory=_f)                   # [s] frame end
+    open_loop: np.ndarray = field(default_factory=lambda: _f(0, 3))  # [m/s^2] held over the frame
+    burn_start: np.ndarray = field(default_factory=_f)              # [s]
+    burn_duration: np.ndarray = field(default_factory=_f)           # [s]
+    burn_acc: np.ndarray = field(default_factory=lambda: _f(0, 3))  # [m/s^2] body-fixed
+    burn_frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class BodyData:
+    """/truth/body: small-body state."""
+    t: np.ndarray = field(default_factory=_f)                       # [s]
+    name: str = ""
+    gravity_model: str = ""
+    gm: np.ndarray = field(default_factory=_f)                      # [m^3/s^2]
+    spin_rate: np.ndarray = field(default_factory=_f)               # [rad/s] about body +z
+    rotation_angle: np.ndarray = field(default_factory=_f)          # [rad]
+    orientation: np.ndarray = field(default_factory=lambda: _f(0, 4))  # body->inertial, x,y,z,w
+
+    def __len__(self):
+        return len(self.t)
+
+
+@dataclass
+class TickData:
+    """/gnc/tick: lockstep frames."""
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    t_start: np.ndarray = field(default_factory=_f)                 # [s]
+    t_end: np.ndarray = field(default_factory=_f)                   # [s]
+    final: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+
+    def __len__(self):
+        return len(self.frame)
+
+
+@dataclass
+class RunData:
+    """Everything :func:`read_run` extracts from one run bag."""
+    path: Path
+    spacecraft: str
+    truth: TruthData
+    segment: SegmentData
+    estimates: EstimateData
+    lidar: LidarData
+    navcam: NavcamData
+    guidance: GuidanceData
+    thrust: ThrustData
+    body: BodyData
+    ticks: TickData
+    clock_t: np.ndarray                 # [s] /clock samples
+    counts: dict                        # topic -> number of messages in the bag
+    ack_counts: dict                    # node -> {topic: final published count}
+    ack_last_frame: dict                # node -> last frame acknowledged
+    truncated: bool = False             # True if recovered from a truncated MCAP
+    metadata: Optional[dict] = None     # metadata.yaml of the run directory, if any
+
+    @property
+    def t_span(self) -> tuple[float, float]:
+        """(first, last) truth time [s], else of the ticks; (nan, nan) if neither."""
+        if len(self.truth):
+            return float(self.truth.t[0]), float(self.truth.t[-1])
+        if len(self.ticks):
+            return float(self.ticks.t_start[0]), float(self.ticks.t_end[-1])
+        return float("nan"), float("nan")
+
+
+# --------------------------------------------------------------------------- decoding helpers
+def _stamp(header) -> float:
+    return header.stamp.sec + 1e-9 * header.stamp.nanosec
+
+
+def _v3(v) -> tuple:
+    return (v.x, v.y, v.z)
+
+
+def _cols(rows, width):
+    """(N, width) float array from a list of tuples (empty-safe)."""
+    return np.array(rows, float).reshape(-1, width)
+
+
+def _order(t):
+    return np.argsort(np.asarray(t, float), kind="stable")
+
+
+def _spacecraft_names(topics) -> list[str]:
+    names = set()
+    for t in topics:
+        m = re.match(r"^/(.+)/(truth/state|nav/estimate|guidance/status)$", t)
+        if m:
+            names.add(m.group(1))
+    return sorted(names)
+
+
+def _load_metadata(bag: Path) -> Optional[dict]:
+    meta = bag.parent / "metadata.yaml"
+    if not meta.is_file():
+        return None
+    try:
+        import yaml
+        return yaml.safe_load(meta.read_text())
+    except Exception:  # noqa: BLE001 - metadata is informative only
+        return None
+
+
+# --------------------------------------------------------------------------- topic extractors
+def _truth(msgs) -> TruthData:
+    if not msgs:
+        return TruthData()
+    rows = [(_stamp(m.header), *_v3(m.position), *_v3(m.velocity), *_v3(m.thrust_acceleration),
+             m.jacobi_constant, m.delta_v_total, m.altitude, float(m.in_contact)) for m in msgs]
+    a = _cols(rows, 14)
+    a = a[_order(a[:, 0])]
+    return TruthData(t=a[:, 0], frame_id=msgs[0].header.frame_id, r=a[:, 1:4], v=a[:, 4:7],
+                     thrust=a[:, 7:10], jacobi=a[:, 10], delta_v=a[:, 11], altitude=a[:, 12],
+                     in_contact=a[:, 13] > 0.5)
+
+
+def _segment(msgs) -> SegmentData:
+    if not msgs:
+        return SegmentData()
+    msgs = sorted(msgs, key=lambda m: (_stamp(m.header), m.frame))
+    t = np.concatenate([np.asarray(m.time_s, float) for m in msgs])
+    r = np.concatenate([np.asarray(m.position, float) for m in msgs]).reshape(-1, 3)
+    v = np.concatenate([np.asarray(m.velocity, float) for m in msgs]).reshape(-1, 3)
+    a = np.concatenate([np.asarray(m.acceleration, float) for m in msgs]).reshape(-1, 3)
+    frame = np.repeat([m.frame for m in msgs], [len(m.time_s) for m in msgs]).astype(np.int64)
+    return SegmentData(t=t, r=r, v=v, a=a, frame=frame)
+
+
+def _estimates(msgs) -> EstimateData:
+    if not msgs:
+        return EstimateData()
+    msgs = [msgs[i] for i in _order([_stamp(m.header) for m in msgs])]
+    n = len(msgs[0].state)
+    for m in msgs:
+        if len(m.state) != n or len(m.covariance) != n * n:
+            raise ValueError(f"NavEstimate frame {m.frame}: state length {len(m.state)}, covariance "
+                             f"length {len(m.covariance)}, expected {n} and {n * n}")
+    last = msgs[-1]
+    counts = {s: {"accepted": int(a), "rejected_gate": int(g), "rejected_invalid": int(i)}
+              for s, a, g, i in zip(last.sensor_names, last.accepted_count,
+                                    last.rejected_gate_count, last.rejected_invalid_count)}
+    nupd = [len(m.update_time_s) for m in msgs]
+    updates = UpdateData(
+        sensor=np.array([s for m in msgs for s in m.update_sensor], dtype=str),
+        time=np.array([x for m in msgs for x in m.update_time_s], float),
+        nis=np.array([x for m in msgs for x in m.update_nis], float),
+        dof=np.array([x for m in msgs for x in m.update_dof], np.int64),
+        accepted=np.array([x for m in msgs for x in m.update_accepted], bool),
+        frame=np.repeat([m.frame for m in msgs], nupd).astype(np.int64),
+    )
+    return EstimateData(
+        t=np.array([_stamp(m.header) for m in msgs]),
+        frame=np.array([m.frame for m in msgs], np.int64),
+        x=np.array([m.state for m in msgs], float).reshape(len(msgs), n),
+        P=np.array([m.covariance for m in msgs], float).reshape(len(msgs), n, n),
+        state_names=list(msgs[0].state_names), filter_type=msgs[0].filter_type,
+        frame_id=msgs[0].header.frame_id, updates=updates, counts=counts)
+
+
+def _lidar(msgs) -> LidarData:
+    msgs = [m for m in msgs if len(m.time_s)]
+    if not msgs:
+        return LidarData(sensor="")
+    t = np.concatenate([np.asarray(m.time_s, float) for m in msgs])
+    n = [len(m.time_s) for m in msgs]
+    order = _order(t)
+    col = lambda f: np.concatenate([np.asarray(f(m), float) for m in msgs])[order]  # noqa: E731
+    return LidarData(t=t[order], range=col(lambda m: m.range),
+                     sigma=np.repeat([m.sigma for m in msgs], n)[order],
+                     valid=col(lambda m: m.valid) > 0.5, true_range=col(lambda m: m.true_range),
+                     boresight=np.repeat(np.array([_v3(m.boresight) for m in msgs]), n, axis=0)[order],
+                     frame=np.repeat([m.frame for m in msgs], n).astype(np.int64)[order],
+                     sensor=msgs[0].sensor)
+
+
+def _navcam(msgs) -> NavcamData:
+    samples = [(_stamp(s.header), *_v3(s.direction), s.sigma, float(s.valid), *_v3(s.true_direction),
+                m.frame) for m in msgs for s in m.samples]
+    if not samples:
+        return NavcamData(sensor=msgs[0].sensor if msgs else "")
+    a = _cols(samples, 10)
+    a = a[_order(a[:, 0])]
+    return NavcamData(t=a[:, 0], direction=a[:, 1:4], sigma=a[:, 4], valid=a[:, 5] > 0.5,
+                      true_direction=a[:, 6:9], frame=a[:, 9].astype(np.int64), sensor=msgs[0].sensor)
+
+
+def _guidance(msgs) -> GuidanceData:
+    if not msgs:
+        return GuidanceData()
+    msgs = [msgs[i] for i in _order([_stamp(m.header) for m in msgs])]
+    a = _cols([(_stamp(m.header), m.altitude_estimate, m.altitude_target, m.deadband_half_width,
+                m.predicted_crossing_s, m.delta_v_commanded_total) for m in msgs], 6)
+    return GuidanceData(
+        t=a[:, 0], frame=np.array([m.frame for m in msgs], np.int64),
+        mode=np.array([m.mode for m in msgs], dtype=str), zvs_type=np.array([m.zvs_type for m in msgs], dtype=str),
+        altitude_estimate=a[:, 1], altitude_target=a[:, 2], deadband_half_width=a[:, 3],
+        predicted_crossing_s=a[:, 4], burns_planned=np.array([m.burns_planned for m in msgs], np.int64),
+        delta_v_commanded_total=a[:, 5])
+
+
+def _thrust(msgs) -> ThrustData:
+    if not msgs:
+        return ThrustData()
+    msgs = sorted(msgs, key=lambda m: (m.t_start_s, m.frame))
+    a = _cols([(_stamp(m.header), m.t_start_s, m.t_end_s, *_v3(m.open_loop_acceleration)) for m in msgs], 6)
+    b = _cols([(bu.start_time_s, bu.duration_s, *_v3(bu.acceleration), m.frame)
+               for m in msgs for bu in m.burns], 6)
+    return ThrustData(t=a[:, 0], frame=np.array([m.frame for m in msgs], np.int64), t_start=a[:, 1],
+                      t_end=a[:, 2], open_loop=a[:, 3:6], burn_start=b[:, 0], burn_duration=b[:, 1],
+                      burn_acc=b[:, 2:5], burn_frame=b[:, 5].astype(np.int64))
+
+
+def _body(msgs) -> BodyData:
+    if not msgs:
+        return BodyData()
+    a = _cols([(_stamp(m.header), m.gm, m.spin_rate, m.rotation_angle, m.orientation.x, m.orientation.y,
+                m.orientation.z, m.orientation.w) for m in msgs], 8)
+    a = a[_order(a[:, 0])]
+    return BodyData(t=a[:, 0], name=msgs[0].name, gravity_model=msgs[0].gravity_model, gm=a[:, 1],
+                    spin_rate=a[:, 2], rotation_angle=a[:, 3], orientation=a[:, 4:8])
+
+
+def _ticks(msgs) -> TickData:
+    if not msgs:
+        return TickData()
+    msgs = sorted(msgs, key=lambda m: m.frame)
+    return TickData(frame=np.array([m.frame for m in msgs], np.int64),
+                    t_start=np.array([m.t_start_s for m in msgs], float),
+                    t_end=np.array([m.t_end_s for m in msgs], float),
+                    final=np.array([m.final for m in msgs], bool))
+
+
+def _acks(msgs) -> tuple[dict, dict]:
+    """Final published counts per node (the Ack with the highest frame, latest on ties)."""
+    last = {}
+    for m in msgs:
+        if m.node not in last or m.frame >= last[m.node].frame:
+            last[m.node] = m
+    counts = {n: {t: int(c) for t, c in zip(m.topics, m.published_counts)} for n, m in sorted(last.items())}
+    frames = {n: int(m.frame) for n, m in sorted(last.items())}
+    return counts, frames
+
+
+# --------------------------------------------------------------------------- main entry point
+def read_run(path, spacecraft: Optional[str] = None) -> RunData:
+    """Read a run directory (``bags/<scenario>-<UTC>/``) or an ``.mcap`` file into :class:`RunData`.
+
+    ``spacecraft``: topic namespace (e.g. ``sc1``); default: the only one in the
+    bag (ValueError if several). Raises FileNotFoundError naming a missing path,
+    ValueError ``not an MCAP file`` for anything else; warns with
+    :class:`TruncatedBagWarning` when a truncated bag was recovered.
+    """
+    bag = resolve_bag_path(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", TruncatedBagWarning)
+        raw = list(_iter_messages(bag))
+    truncated = False
+    for w in caught:  # re-emit (recording swallowed them), attributed to our caller
+        truncated |= issubclass(w.category, TruncatedBagWarning)
+        warnings.warn(w.message, w.category, stacklevel=2)
+
+    counts = dict(sorted(Counter(ch.topic for _s, ch, _m in raw).items()))
+    names = _spacecraft_names(counts)
+    if spacecraft is None:
+        if len(names) > 1:
+            raise ValueError(f"{bag}: several spacecraft {names}; pass spacecraft=")
+        spacecraft = names[0] if names else "sc1"
+    ns = f"/{spacecraft}"
+    wanted = {
+        "truth": f"{ns}/truth/state", "segment": f"{ns}/truth/segment", "estimates": f"{ns}/nav/estimate",
+        "lidar": f"{ns}/lidar/ranges", "navcam": f"{ns}/navcam/observations",
+        "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
+        "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",
+    }
+    by_topic = {t: [] for t in wanted.values()}
+    factory, decoders = DecoderFactory(), {}
+    for schema, channel, message in raw:
+        if channel.topic not in by_topic:
+            continue
+        dec = decoders.get(channel.id)
+        if dec is None:
+            dec = decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
+            if dec is None:
+                raise ValueError(f"{bag}: cannot decode topic {channel.topic} "
+                                 f"(encoding {channel.message_encoding!r}, no ros2msg schema)")
+        by_topic[channel.topic].append(dec(message.data))
+    get = lambda key: by_topic[wanted[key]]  # noqa: E731
+    ack_counts, ack_frames = _acks(get("acks"))
+    clock = np.sort(np.array([m.clock.sec + 1e-9 * m.clock.nanosec for m in get("clock")], float))
+    return RunData(
+        path=bag, spacecraft=spacecraft, truth=_truth(get("truth")), segment=_segment(get("segment")),
+        estimates=_estimates(get("estimates")), lidar=_lidar(get("lidar")), navcam=_navcam(get("navcam")),
+        guidance=_guidance(get("guidance")), thrust=_thrust(get("thrust")), body=_body(get("body")),
+        ticks=_ticks(get("ticks")), clock_t=clock, counts=counts, ack_counts=ack_counts,
+        ack_last_frame=ack_frames, truncated=truncated, metadata=_load_metadata(bag))

@@ -1,0 +1,274 @@
+"""Post-run PNG plots of one run (matplotlib, Agg canvas, no display, no pyplot state).
+
+Frame: small-body-fixed rotating frame; time axes in hours since the first
+truth sample. Every function writes one file and returns its path; a panel
+without data in the bag says so instead of failing.
+
+scenario_info keys used (optional): hover_point_m (3,) [m]; semi_axes_m (3,)
+[m] (ellipsoid outline) or shape_vertices_m (N, 3) [m] (polyhedron outline:
+convex hull of the projected vertices); score_after_s [s]; plus those of
+:func:`gnc_nodes.analysis.summary.delta_v_summary` for the ideal-cost line.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Ellipse, Polygon
+
+from . import scoring
+from .summary import burn_intervals, coast_frames, delta_v_summary, hover_altitude
+
+DPI = 120
+PROJECTIONS = ((0, 1), (0, 2), (1, 2))
+AXIS = "xyz"
+
+
+def _fig(w=12.0, h=7.0, **kw) -> Figure:
+    fig = Figure(figsize=(w, h), layout="constrained", **kw)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def _hours(run, t):
+    return (np.asarray(t, float) - run.t_span[0]) / 3600.0
+
+
+def _no_data(ax, what):
+    ax.text(0.5, 0.5, f"no {what} in the bag", ha="center", va="center", transform=ax.transAxes,
+            color="0.4")
+
+
+def _legend(ax, loc="best"):
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc=loc, fontsize=8)
+
+
+def _fig_legend(fig, ax, ncols=6):
+    """Legend below the axes (outside the data)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(ncols, len(handles)), fontsize=8)
+
+
+def _title(run, info, what):
+    name = info.get("name", info.get("scenario")) or run.path.parent.name
+    return f"{what} — {name} ({run.spacecraft})"
+
+
+# --------------------------------------------------------------------------- trajectory
+def _outline(ax, info, i, j, scale):
+    """Body outline in projection (i, j): ellipse from semi axes or hull of shape vertices."""
+    if info.get("semi_axes_m") is not None:
+        a = np.asarray(info["semi_axes_m"], float) / scale
+        ax.add_patch(Ellipse((0, 0), 2 * a[i], 2 * a[j], fc="0.85", ec="0.4", lw=1, label="body"))
+    elif info.get("shape_vertices_m") is not None:
+        from scipy.spatial import ConvexHull
+        p = np.asarray(info["shape_vertices_m"], float)[:, [i, j]] / scale
+        hull = ConvexHull(p)
+        ax.add_patch(Polygon(p[hull.vertices], closed=True, fc="0.85", ec="0.4", lw=1, label="body"))
+
+
+def plot_trajectory(run, path, info) -> Path:
+    """Body-fixed trajectory: x-y, x-z, y-z projections (top: with body; bottom: about the hover point)."""
+    fig = _fig(13, 8.5)
+    axes = fig.subplots(2, 3)
+    fig.suptitle(_title(run, info, "Body-fixed trajectory"))
+    r = run.segment.r if len(run.segment) else run.truth.r
+    r0 = np.asarray(info["hover_point_m"], float) if info.get("hover_point_m") is not None else None
+    ext = max([np.abs(r).max() if len(r) else 0.0, np.abs(r0).max() if r0 is not None else 0.0,
+               np.max(info.get("semi_axes_m") or [0.0])])
+    scale, unit = (1e3, "km") if ext > 5e3 else (1.0, "m")
+    for k, (i, j) in enumerate(PROJECTIONS):
+        ax, az = axes[0, k], axes[1, k]
+        _outline(ax, info, i, j, scale)
+        if not len(r):
+            _no_data(ax, "truth trajectory")
+            _no_data(az, "truth trajectory")
+            continue
+        ax.plot(r[:, i] / scale, r[:, j] / scale, lw=1, color="C0", label="trajectory")
+        ax.plot(*(r[0, [i, j]] / scale), "o", color="C2", ms=5, label="start")
+        ax.plot(*(r[-1, [i, j]] / scale), "s", color="C3", ms=5, label="end")
+        centre = r0 if r0 is not None else r.mean(axis=0)
+        if r0 is not None:
+            ax.plot(*(r0[[i, j]] / scale), "*", color="k", ms=11, label="hover point $r_0$")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set(xlabel=f"{AXIS[i]} [{unit}]", ylabel=f"{AXIS[j]} [{unit}]", title=f"{AXIS[i]}–{AXIS[j]} projection")
+        ax.grid(alpha=0.3)
+        d = r - centre
+        az.plot(d[:, i], d[:, j], lw=1, color="C0")
+        az.plot(*d[0, [i, j]], "o", color="C2", ms=5)
+        az.plot(*d[-1, [i, j]], "s", color="C3", ms=5)
+        az.plot(0, 0, "*", color="k", ms=11)
+        az.set_aspect("equal", adjustable="datalim")
+        ref = "r_0" if r0 is not None else r"\bar r"
+        az.set(xlabel=f"$\\Delta${AXIS[i]} [m]", ylabel=f"$\\Delta${AXIS[j]} [m]",
+               title=f"zoom: offset from ${ref}$ ({AXIS[i]}–{AXIS[j]})")
+        az.grid(alpha=0.3)
+    _fig_legend(fig, axes[0, 0])
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------- estimation error
+def plot_estimation_error(run, path, info) -> Path:
+    """Position [m] and velocity [mm/s] error per axis with +/-3 sigma envelopes (6 panels)."""
+    fig = _fig(13, 8.5)
+    axes = fig.subplots(3, 2, sharex=True)
+    fig.suptitle(_title(run, info, "Estimation error (estimate − truth), body-fixed frame"))
+    al = scoring.align_run(run) if len(run.estimates) and len(run.truth) else None
+    t_from = run.t_span[0] + float(info.get("score_after_s", 3600.0))
+    for col, (names, scale, unit) in enumerate(((scoring.POSITION_NAMES, 1.0, "m"),
+                                                (scoring.VELOCITY_NAMES, 1e3, "mm/s"))):
+        for row, name in enumerate(names):
+            ax = axes[row, col]
+            ax.set_ylabel(f"{name} error [{unit}]")
+            ax.grid(alpha=0.3)
+            if al is None or name not in al.names or not len(al.t):
+                _no_data(ax, "matched estimates")
+                continue
+            k = al.names.index(name)
+            th = _hours(run, al.t)
+            e, s3 = al.error[:, k] * scale, 3 * al.sigma[:, k] * scale
+            ax.fill_between(th, -s3, s3, color="C1", alpha=0.25, lw=0, label=r"$\pm3\sigma$ (filter)")
+            ax.plot(th, e, color="C0", lw=1, label="error")
+            m = al.t >= t_from
+            if m.any():
+                frac = np.mean(np.abs(e[m]) <= s3[m])
+                rms = np.sqrt(np.mean(e[m] ** 2))
+                ax.set_title(f"{name}: RMS {rms:.3g} {unit}, {100 * frac:.1f}% inside 3σ (after window)",
+                             fontsize=9)
+            if t_from > run.t_span[0]:
+                ax.axvline(_hours(run, t_from), color="0.4", ls=":", lw=1, label="scoring starts")
+            lim = np.nanpercentile(np.abs(np.concatenate([e[m] if m.any() else e, s3[m] if m.any() else s3])), 99.5)
+            if np.isfinite(lim) and lim > 0:
+                ax.set_ylim(-1.6 * lim, 1.6 * lim)
+    _legend(axes[0, 0], loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel("time since start [h]")
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------- altitude
+def plot_altitude(run, path, info) -> Path:
+    """Altitude vs time with the dead band h0 +/- gamma shaded and burn starts marked."""
+    fig = _fig(12, 5.5)
+    ax = fig.subplots()
+    fig.suptitle(_title(run, info, "Hover altitude and dead band"))
+    tr, g = run.truth, run.guidance
+    ax.set(xlabel="time since start [h]", ylabel="altitude [m]")
+    ax.grid(alpha=0.3)
+    if not len(tr) and not len(g) and not len(run.lidar):
+        _no_data(ax, "truth, lidar or guidance data")
+        return _save(fig, path)
+    if len(g):
+        tg = _hours(run, g.t)
+        lo, hi = g.altitude_target - g.deadband_half_width, g.altitude_target + g.deadband_half_width
+        ax.fill_between(tg, lo, hi, step="post", color="C2", alpha=0.18, lw=0,
+                        label=r"dead band $h_0\pm\gamma$")
+        ax.step(tg, g.altitude_target, where="post", color="C2", lw=1, ls="--", label="target $h_0$")
+        ax.plot(tg, g.altitude_estimate, ".", color="C1", ms=3, label="guidance estimate (frame start)")
+    alt_t, alt, src = hover_altitude(run)
+    labels = {"lidar_true_range": "truth altitude along boresight (lidar true range)",
+              "truth_radial": "truth altitude (radial)", "guidance_estimate": "guidance estimate"}
+    if src != "guidance_estimate" and len(alt_t):
+        ax.plot(_hours(run, alt_t), alt, color="C0", lw=1.2, label=labels[src])
+    if src == "lidar_true_range" and len(tr) and np.isfinite(tr.altitude).any():
+        ax.plot(_hours(run, tr.t), tr.altitude, color="0.5", lw=0.8, ls="--",
+                label="truth altitude (radial, frame ends)")
+    start, _ = burn_intervals(run)
+    if len(start) and len(alt_t):
+        ax.plot(_hours(run, start), np.interp(start, alt_t, alt), "v", color="C3", ms=6,
+                label=f"burn start ({len(start)})")
+    _fig_legend(fig, ax)
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------- delta-v
+def plot_delta_v(run, path, info) -> Path:
+    """Cumulative delta-v [m/s] vs time, commanded total, and the ideal hovering-cost line."""
+    fig = _fig(12, 5.5)
+    ax = fig.subplots()
+    fig.suptitle(_title(run, info, "Cumulative ΔV"))
+    ax.set(xlabel="time since start [h]", ylabel="cumulative ΔV [m/s]")
+    ax.grid(alpha=0.3)
+    tr, g = run.truth, run.guidance
+    if not len(tr):
+        _no_data(ax, "truth state")
+        return _save(fig, path)
+    dv = delta_v_summary(run, info)
+    th = _hours(run, tr.t)
+    per_day = dv["delta_v_per_day_m_s"]
+    ax.plot(th, tr.delta_v - tr.delta_v[0], color="C0", lw=1.5,
+            label=f"truth ΔV ({per_day:.4g} m/s/day)" if np.isfinite(per_day) else "truth ΔV")
+    if len(g):
+        ax.step(_hours(run, g.t), g.delta_v_commanded_total, where="post", color="C1", lw=1, ls="--",
+                label="commanded (guidance)")
+    ideal = dv["ideal_delta_v_per_day_m_s"]
+    if ideal:
+        src = "|a0|·86400 s" if dv["ideal_source"] == "nominal_acceleration" else "Broschart Table 5.1"
+        ax.plot(th, ideal * (tr.t - tr.t[0]) / 86400.0, color="k", lw=1, ls=":",
+                label=f"ideal cost, {src} ({ideal:.4g} m/s/day)")
+    _legend(ax, loc="upper left")
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------- Jacobi constant
+def plot_jacobi(run, path, info) -> Path:
+    """Jacobi constant J - J0 [m^2/s^2] vs time; burn starts marked; coast-only cumulative drift."""
+    fig = _fig(12, 5.5)
+    ax = fig.subplots()
+    fig.suptitle(_title(run, info, "Jacobi constant drift (conserved only between burns)"))
+    ax.set(xlabel="time since start [h]", ylabel="$J - J_0$ [m²/s²]")
+    ax.grid(alpha=0.3)
+    tr = run.truth
+    if not len(tr):
+        _no_data(ax, "truth state")
+        return _save(fig, path)
+    th, dj = _hours(run, tr.t), tr.jacobi - tr.jacobi[0]
+    ax.plot(th, dj, color="C0", lw=1.2, label="$J - J_0$ (all frames)")
+    start, _ = burn_intervals(run)
+    if len(start):
+        ax.plot(_hours(run, start), np.interp(start, tr.t, dj), "v", color="C3", ms=5,
+                label=f"burn start ({len(start)})")
+    coast = coast_frames(run)
+    if coast is not None and coast.any():
+        # integrator / model drift over coast frames only: own scale (burn jumps dwarf it)
+        step = np.diff(tr.jacobi, prepend=tr.jacobi[0])
+        ax2 = ax.twinx()
+        ax2.plot(th, np.cumsum(np.where(coast, step, 0.0)), color="C2", lw=1, ls="--",
+                 label="cumulative drift over coast frames only (right axis)")
+        ax2.set_ylabel("coast-only drift [m²/s²]", color="C2")
+        ax2.tick_params(axis="y", colors="C2")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+    else:
+        _legend(ax, loc="upper left")
+    return _save(fig, path)
+
+
+PLOTS = {
+    "trajectory.png": plot_trajectory,
+    "estimation_error.png": plot_estimation_error,
+    "altitude.png": plot_altitude,
+    "delta_v.png": plot_delta_v,
+    "jacobi.png": plot_jacobi,
+}
+
+
+def make_plots(run, out_dir, scenario_info: dict | None = None) -> list[Path]:
+    """Write trajectory, estimation_error, altitude, delta_v and jacobi PNGs into ``out_dir``.
+
+    Returns the written paths (always all five; panels without data say so).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    info = dict(scenario_info or {})
+    return [fn(run, out / name, info) for name, fn in PLOTS.items()]

@@ -1,0 +1,304 @@
+"""Estimation scoring shared by run summaries, replays and tuning.
+
+Pure numpy/scipy on arrays (no bag access except :func:`align_run`, which takes
+a :class:`~gnc_nodes.analysis.bag_reader.RunData`). Frame: small-body-fixed
+rotating frame; SI units; time [s] simulation time.
+
+Consistency tests follow Bar-Shalom, Li & Kirubarajan (2001) §5.4: the NEES
+e^T P^-1 e of a consistent filter is chi-square with n degrees of freedom and
+the NIS nu^T S^-1 nu chi-square with dim(nu). Single-run, Monte-Carlo-free
+use: per-sample two-sided bounds, and time-average bounds chi2(n K)/K that
+assume the K samples independent (true for the white innovations of a
+consistent filter, only approximate for the time-correlated estimation errors).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+TIME_TOL_S = 1e-6
+POSITION_NAMES = ("x", "y", "z")
+VELOCITY_NAMES = ("vx", "vy", "vz")
+
+
+# --------------------------------------------------------------------------- alignment
+def match_times(t_a, t_b, tol: float = TIME_TOL_S) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (ia, ib) of one-to-one exact time matches |t_a[ia] - t_b[ib]| <= tol [s].
+
+    No interpolation: estimates and truth are both stamped at frame ends, so
+    a sample without a partner within ``tol`` is dropped. ``ia`` ascending;
+    each ``ib`` used at most once (the first matching ``ia`` wins).
+    """
+    t_a, t_b = np.asarray(t_a, float), np.asarray(t_b, float)
+    if not len(t_a) or not len(t_b):
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    order = np.argsort(t_b, kind="stable")
+    tb = t_b[order]
+    j = np.clip(np.searchsorted(tb, t_a), 1, len(tb) - 1) if len(tb) > 1 else np.zeros(len(t_a), np.int64)
+    left = np.maximum(j - 1, 0)
+    nearest = np.where(np.abs(tb[left] - t_a) <= np.abs(tb[j] - t_a), left, j)
+    ok = np.abs(tb[nearest] - t_a) <= tol
+    ia, ib = np.flatnonzero(ok), order[nearest[ok]]
+    _, first = np.unique(ib, return_index=True)
+    keep = np.sort(first)
+    return ia[keep], ib[keep]
+
+
+@dataclass
+class Aligned:
+    """Estimates matched to truth at equal stamps, restricted to states with a truth counterpart."""
+    t: np.ndarray            # [s] (N,)
+    names: list              # state names of the columns, e.g. x, y, z, vx, vy, vz
+    x_est: np.ndarray        # (N, k) estimate
+    x_true: np.ndarray       # (N, k) truth
+    P: np.ndarray            # (N, k, k) covariance of those states
+
+    @property
+    def error(self) -> np.ndarray:
+        """Estimation error x_est - x_true (N, k), SI."""
+        return self.x_est - self.x_true
+
+    @property
+    def sigma(self) -> np.ndarray:
+        """1-sigma from the covariance diagonal (N, k), SI."""
+        return sigma_from_covariance(self.P)
+
+    def columns(self, names) -> np.ndarray:
+        """Column indices of ``names`` (ValueError if one is missing)."""
+        return np.array([self.names.index(n) for n in names], np.int64)
+
+    def window(self, t_from=None, t_to=None) -> "Aligned":
+        """Samples with t_from <= t <= t_to [s] (None = unbounded)."""
+        m = time_mask(self.t, t_from, t_to)
+        return Aligned(self.t[m], self.names, self.x_est[m], self.x_true[m], self.P[m])
+
+
+def align_run(run, tol: float = TIME_TOL_S) -> Aligned:
+    """Match ``run.estimates`` with ``run.truth`` by stamp (|dt| <= tol [s]).
+
+    Truth vector: position x, y, z [m] and velocity vx, vy, vz [m/s]; estimate
+    states named otherwise (biases, ...) are left out. Unnamed 6-element
+    states are taken as [x, y, z, vx, vy, vz].
+    """
+    est, tru = run.estimates, run.truth
+    names = list(est.state_names) or (list(POSITION_NAMES + VELOCITY_NAMES) if est.x.shape[1] == 6 else [])
+    truth_cols = {n: c for n, c in zip(POSITION_NAMES + VELOCITY_NAMES, range(6))}
+    idx = [i for i, n in enumerate(names) if n in truth_cols]
+    keep = [names[i] for i in idx]
+    ie, it = match_times(est.t, tru.t, tol)
+    x_true_all = np.hstack([tru.r, tru.v])
+    return Aligned(
+        t=est.t[ie], names=keep, x_est=est.x[np.ix_(ie, idx)],
+        x_true=x_true_all[np.ix_(it, [truth_cols[n] for n in keep])],
+        P=est.P[ie][:, idx][:, :, idx])
+
+
+def time_mask(t, t_from=None, t_to=None) -> np.ndarray:
+    """Boolean mask t_from <= t <= t_to (None = unbounded)."""
+    t = np.asarray(t, float)
+    m = np.ones(t.shape, bool)
+    if t_from is not None:
+        m &= t >= t_from
+    if t_to is not None:
+        m &= t <= t_to
+    return m
+
+
+# --------------------------------------------------------------------------- error statistics
+def sigma_from_covariance(P) -> np.ndarray:
+    """1-sigma per state sqrt(diag P) (..., n); negative diagonals (broken filter) give NaN."""
+    d = np.diagonal(np.asarray(P, float), axis1=-2, axis2=-1)
+    with np.errstate(invalid="ignore"):
+        return np.sqrt(np.where(d >= 0, d, np.nan))
+
+
+def envelope(P, k: float = 3.0) -> np.ndarray:
+    """k-sigma envelope half width k sqrt(diag P) (..., n); plot as +/- envelope."""
+    return k * sigma_from_covariance(P)
+
+
+def fraction_within(err, sigma, k: float = 3.0) -> tuple[np.ndarray, float]:
+    """Fraction of samples with |err| <= k sigma: (per axis (n,), overall over all axes).
+
+    Samples with a non-finite error or sigma are ignored. A Gaussian error with
+    the stated sigma gives 0.9973 at k = 3. NaN where no sample is usable.
+    """
+    err, sigma = np.atleast_2d(np.asarray(err, float)), np.atleast_2d(np.asarray(sigma, float))
+    ok = np.isfinite(err) & np.isfinite(sigma)
+    inside = (np.abs(err) <= k * sigma) & ok
+    n = ok.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_axis = inside.sum(axis=0) / n
+    total = ok.sum()
+    return per_axis, (float(inside.sum() / total) if total else float("nan"))
+
+
+def rms(err, axis=0) -> np.ndarray:
+    """Root mean square along ``axis`` (NaN-ignoring)."""
+    with np.errstate(invalid="ignore"):
+        return np.sqrt(np.nanmean(np.square(np.asarray(err, float)), axis=axis))
+
+
+def rms_norm(err) -> float:
+    """RMS of the vector norm sqrt(mean_k |e_k|^2) of (N, 3) errors; NaN if N = 0."""
+    err = np.asarray(err, float)
+    if not len(err):
+        return float("nan")
+    return float(np.sqrt(np.mean(np.sum(err.reshape(len(err), -1) ** 2, axis=1))))
+
+
+@dataclass
+class RmsResult:
+    """RMS estimation error over a time window."""
+    n: int                      # samples used
+    position_m: float           # 3-D RMS sqrt(mean |e_r|^2) [m]
+    velocity_m_s: float         # 3-D RMS sqrt(mean |e_v|^2) [m/s]
+    position_axis_m: np.ndarray     # per axis x, y, z [m]
+    velocity_axis_m_s: np.ndarray   # per axis vx, vy, vz [m/s]
+
+
+def rms_error(aligned: Aligned, t_from=None, t_to=None) -> RmsResult:
+    """RMS position/velocity error for t_from <= t <= t_to [s] (exclude convergence with t_from)."""
+    w = aligned.window(t_from, t_to)
+    e = w.error
+    ep, ev = e[:, w.columns(POSITION_NAMES)], e[:, w.columns(VELOCITY_NAMES)]
+    nan3 = np.full(3, np.nan)
+    return RmsResult(n=len(w.t), position_m=rms_norm(ep), velocity_m_s=rms_norm(ev),
+                     position_axis_m=rms(ep) if len(w.t) else nan3,
+                     velocity_axis_m_s=rms(ev) if len(w.t) else nan3)
+
+
+# --------------------------------------------------------------------------- consistency
+def nees(err, P) -> np.ndarray:
+    """Normalised estimation error squared e^T P^-1 e per sample (N,), e (N, n), P (N, n, n).
+
+    Singular covariances are handled with the pseudo-inverse.
+    """
+    err, P = np.asarray(err, float), np.asarray(P, float)
+    if not len(err):
+        return np.empty(0)
+    try:
+        sol = np.linalg.solve(P, err[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        sol = np.einsum("nij,nj->ni", np.linalg.pinv(P), err)
+    return np.einsum("ni,ni->n", err, sol)
+
+
+def chi2_bounds(dof, n_avg: int = 1, alpha: float = 0.05) -> tuple[float, float]:
+    """Two-sided (1 - alpha) bounds of the mean of ``n_avg`` independent chi2(dof) variables.
+
+    n_avg = 1: per-sample bounds, e.g. (1.24, 14.45) for dof 6 at 95 %.
+    n_avg = K: time-average bounds chi2.ppf(q, K dof) / K (single-run test).
+    """
+    total = np.asarray(dof, float) * n_avg
+    lo, hi = chi2.ppf([alpha / 2, 1 - alpha / 2], total) / n_avg
+    return float(lo), float(hi)
+
+
+def nees_statistics(aligned: Aligned, t_from=None, t_to=None, alpha: float = 0.05) -> dict:
+    """NEES per sample and its single-run chi-square tests over t_from..t_to [s].
+
+    Returns dict: ``nees`` (N,), ``dof`` n, ``mean``, ``sample_bounds`` (per-sample
+    chi2(n) two-sided bounds), ``fraction_inside`` (share of samples inside them,
+    expected 1 - alpha), ``mean_bounds`` (time-average bounds, assuming
+    independent samples — optimistic for correlated errors).
+    """
+    w = aligned.window(t_from, t_to)
+    e = nees(w.error, w.P)
+    n = len(w.names)
+    lo, hi = chi2_bounds(n, 1, alpha) if n else (np.nan, np.nan)
+    fin = e[np.isfinite(e)]
+    return {
+        "t": w.t, "nees": e, "dof": n, "n": int(len(fin)),
+        "mean": float(fin.mean()) if len(fin) else float("nan"),
+        "sample_bounds": (lo, hi),
+        "fraction_inside": float(np.mean((fin >= lo) & (fin <= hi))) if len(fin) else float("nan"),
+        "mean_bounds": chi2_bounds(n, len(fin), alpha) if len(fin) and n else (np.nan, np.nan),
+    }
+
+
+def nis_statistics(sensor, nis, dof, accepted=None, alpha: float = 0.05) -> dict:
+    """NIS consistency per sensor: {sensor: stats}.
+
+    Uses the accepted updates with finite NIS (rejected ones are gated or
+    invalid). Stats: ``n_updates`` (all), ``n_used``, ``mean_nis``, ``mean_dof``,
+    ``mean_bounds`` (two-sided bounds of the mean NIS: chi2(sum dof)/K),
+    ``fraction_inside`` (share of samples inside their per-sample chi2(dof)
+    bounds), ``consistent`` (mean NIS inside its bounds). Gating truncates the
+    upper tail, so a gated filter reads slightly low.
+    """
+    sensor, nis, dof = np.asarray(sensor, str), np.asarray(nis, float), np.asarray(dof, float)
+    accepted = np.ones(len(nis), bool) if accepted is None else np.asarray(accepted, bool)
+    out = {}
+    for s in np.unique(sensor):
+        sel = sensor == s
+        use = sel & accepted & np.isfinite(nis) & (dof > 0)
+        k = int(use.sum())
+        stats = {"n_updates": int(sel.sum()), "n_used": k, "mean_nis": float("nan"), "mean_dof": float("nan"),
+                 "mean_bounds": (float("nan"), float("nan")), "fraction_inside": float("nan"), "consistent": None}
+        if k:
+            x, d = nis[use], dof[use]
+            lo_hi = chi2.ppf([[alpha / 2], [1 - alpha / 2]], d)
+            lo, hi = chi2_bounds(d.sum(), 1, alpha)
+            mean_lo, mean_hi = lo / k, hi / k
+            stats.update(mean_nis=float(x.mean()), mean_dof=float(d.mean()), mean_bounds=(mean_lo, mean_hi),
+                         fraction_inside=float(np.mean((x >= lo_hi[0]) & (x <= lo_hi[1]))),
+                         consistent=bool(mean_lo <= x.mean() <= mean_hi))
+        out[str(s)] = stats
+    return out
+
+
+# --------------------------------------------------------------------------- local frames
+def rtn_basis(r, v, spin_axis=(0.0, 0.0, 1.0), v_tol: float = 1e-9, reference: str = "auto") -> np.ndarray:
+    """Radial / along-track / cross-track unit vectors (N, 3, 3): rows [R, A, C] per sample.
+
+    radial R = r/|r|; cross-track C = (r x v)/|r x v|; along-track A = C x R.
+
+    Hovering fallback (``reference='auto'`` when |r x v| <= v_tol |r| [m/s],
+    or always with ``reference='spin'``): the rotating-frame velocity of a
+    hovering spacecraft is ~0 or random, so C is taken along the spin axis
+    component perpendicular to r, C ~ w - (w.R) R — the direction of the
+    *inertial* angular momentum r x (w x r) of a body-fixed hover. A then
+    points along w x r (the inertial motion, "east"). If r is also along the
+    spin axis (polar hover), C falls back to body +x projected.
+    ``reference='velocity'`` never falls back (NaN rows where undefined).
+    """
+    r = np.atleast_2d(np.asarray(r, float))
+    v = np.broadcast_to(np.asarray(v, float), r.shape)
+    rn = np.linalg.norm(r, axis=1, keepdims=True)
+    R = r / rn
+    h = np.cross(r, v)
+    hn = np.linalg.norm(h, axis=1, keepdims=True)
+    use_spin = np.full((len(r), 1), reference == "spin")
+    if reference == "auto":
+        use_spin = hn <= v_tol * rn
+    elif reference not in ("velocity", "spin"):
+        raise ValueError(f"reference must be auto, velocity or spin, not {reference!r}")
+    w = np.asarray(spin_axis, float)
+    w = np.broadcast_to(w / np.linalg.norm(w), r.shape)
+    c_spin = w - np.sum(w * R, axis=1, keepdims=True) * R
+    polar = np.linalg.norm(c_spin, axis=1, keepdims=True) < 1e-12
+    ex = np.broadcast_to([1.0, 0.0, 0.0], r.shape)
+    c_spin = np.where(polar, ex - np.sum(ex * R, axis=1, keepdims=True) * R, c_spin)
+    C = np.where(use_spin, c_spin, h)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        C = C / np.linalg.norm(C, axis=1, keepdims=True)
+    A = np.cross(C, R)
+    return np.stack([R, A, C], axis=1)
+
+
+def to_rtn(vec, r, v, **kw) -> np.ndarray:
+    """Components (N, 3) [radial, along, cross] of body-frame vectors ``vec`` (N, 3), e.g. position errors.
+
+    Keyword arguments go to :func:`rtn_basis` (spin_axis, v_tol, reference).
+    """
+    B = rtn_basis(r, v, **kw)
+    return np.einsum("nij,nj->ni", B, np.atleast_2d(np.asarray(vec, float)))
+
+
+def covariance_to_rtn(P3, r, v, **kw) -> np.ndarray:
+    """Rotate (N, 3, 3) body-frame covariances into the RTN frame: B P B^T."""
+    B = rtn_basis(r, v, **kw)
+    return B @ np.asarray(P3, float) @ np.swapaxes(B, 1, 2)

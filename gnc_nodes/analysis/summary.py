@@ -1,0 +1,395 @@
+"""Run summary (summary.json content) from a :class:`~gnc_nodes.analysis.bag_reader.RunData`.
+
+Everything is plain JSON (floats, ints, bools, str, lists, dicts); non-finite
+values become ``null``. Units are in the key names (``_m``, ``_m_s``,
+``_m2_s2``, ``_s``, ...); unitless keys are fractions, ratios or counts.
+Frame: small-body-fixed rotating frame.
+
+scenario_info keys used (all optional unless stated):
+  name / scenario               scenario name (str)
+  hover_point_m                 r0 [m], body-fixed (3,) (hover distance, ideal cost)
+  nominal_acceleration_m_s2     a0 [m/s^2] at r0, magnitude or (3,) vector (ideal cost)
+  gm [m^3/s^2], spin_rate [rad/s]   body constants (else taken from /truth/body)
+  altitude_target_m, deadband_half_width_m   dead band if the bag has no guidance status
+  escape_radius_m               |r| beyond which the run counts as an escape
+  score_after_s                 convergence window excluded from the error scores [s] (3600)
+  wall_time_s                   wall-clock duration of the run [s]
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from gnc_nodes.models.hovering import (SECONDS_PER_DAY, hover_cost_scale, ideal_delta_v_per_day,
+                                       position_coefficient, resonance_radius)
+
+from . import scoring
+
+SCHEMA_VERSION = 1
+
+
+# --------------------------------------------------------------------------- helpers
+def jsonable(obj):
+    """Recursively convert numpy types/arrays, tuples and Paths to JSON types; NaN/inf -> None."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def _step_lookup(t_src, values, t_query):
+    """Latest value with t_src <= t_query (first value before the first sample)."""
+    i = np.searchsorted(np.asarray(t_src, float), np.asarray(t_query, float), side="right") - 1
+    return np.asarray(values)[np.clip(i, 0, len(t_src) - 1)]
+
+
+def _time_weights(t):
+    """Weight of each frame-end sample = length of the frame it closes [s] (uniform if degenerate)."""
+    w = np.diff(np.asarray(t, float), prepend=t[0]) if len(t) else np.empty(0)
+    return w if w.sum() > 0 else np.ones(len(t))
+
+
+def _wstats(x, w) -> dict:
+    """Time-weighted mean/std and min/max of finite x."""
+    ok = np.isfinite(x)
+    if not ok.any():
+        return dict(mean=None, std=None, min=None, max=None)
+    x, w = x[ok], w[ok]
+    if w.sum() <= 0:
+        w = np.ones(len(x))
+    m = np.average(x, weights=w)
+    return dict(mean=m, std=np.sqrt(np.average((x - m) ** 2, weights=w)), min=x.min(), max=x.max())
+
+
+def _body_constants(run, info):
+    gm = info.get("gm", run.body.gm[0] if len(run.body) else None)
+    w = info.get("spin_rate", run.body.spin_rate[0] if len(run.body) else None)
+    return gm, w
+
+
+def burn_intervals(run) -> tuple[np.ndarray, np.ndarray]:
+    """(start, end) [s] of the commanded burns with non-zero duration and acceleration."""
+    th = run.thrust
+    on = (th.burn_duration > 0) & (np.linalg.norm(th.burn_acc, axis=1) > 0)
+    return th.burn_start[on], th.burn_start[on] + th.burn_duration[on]
+
+
+def coast_frames(run) -> np.ndarray | None:
+    """Per truth sample k, True if the frame (t[k-1], t[k]] had no burn and an unchanged open-loop thrust.
+
+    Sample 0 is never coast. None without thrust commands (cannot decide).
+    """
+    t, th = run.truth.t, run.thrust
+    if not len(th) or len(t) < 2:
+        return None
+    a, b = t[:-1], t[1:]
+    start, end = burn_intervals(run)
+    n_burn = np.searchsorted(np.sort(start), b, side="left") - np.searchsorted(np.sort(end), a, side="right")
+    # open-loop acceleration in force at a sample: the command whose (t_start, t_end] contains it
+    order = np.argsort(th.t_end, kind="stable")
+    i = np.clip(np.searchsorted(th.t_end[order], t, side="left"), 0, len(th) - 1)
+    ol = th.open_loop[order][i]
+    same_ol = np.all(ol[1:] == ol[:-1], axis=1)
+    return np.concatenate([[False], (n_burn <= 0) & same_ol])
+
+
+# --------------------------------------------------------------------------- sections
+def _timing(run, info) -> dict:
+    t0, t1 = run.t_span
+    span = t1 - t0
+    wall = info.get("wall_time_s")
+    return {
+        "sim_start_s": t0, "sim_end_s": t1, "sim_duration_s": span, "sim_duration_days": span / SECONDS_PER_DAY,
+        "n_frames": int(len(run.ticks) or len(run.truth)),
+        "wall_time_s": wall,
+        "real_time_factor": (span / wall) if wall and wall > 0 else None,
+    }
+
+
+def hover_altitude(run) -> tuple[np.ndarray, np.ndarray, str]:
+    """(t [s], altitude [m], source) of the dead-band quantity: altitude along the sensing direction.
+
+    Preference: lidar ``true_range`` (error-free range along the boresight, the
+    GDTS sensing direction the dead band is defined on, at the lidar rate);
+    else the radial truth altitude of the frame states; else the guidance
+    estimate. Samples without a value (no return, NaN) are dropped.
+    """
+    li, tr, g = run.lidar, run.truth, run.guidance
+    for t, h, src in ((li.t, li.true_range, "lidar_true_range"), (tr.t, tr.altitude, "truth_radial"),
+                      (g.t, g.altitude_estimate, "guidance_estimate")):
+        ok = np.isfinite(h)
+        if ok.any():
+            return t[ok], h[ok], src
+    return np.empty(0), np.empty(0), "none"
+
+
+def _deadband(run, info, t):
+    """Dead-band centre h0 and half width gamma [m] in force at times t (guidance status, else info)."""
+    g = run.guidance
+    if len(g):
+        return _step_lookup(g.t, g.altitude_target, t), _step_lookup(g.t, g.deadband_half_width, t)
+    return (np.full(len(t), info.get("altitude_target_m", np.nan), float),
+            np.full(len(t), info.get("deadband_half_width_m", np.nan), float))
+
+
+def _sample_weights(t):
+    """Time represented by each sample [s] (midpoint rule; uniform if degenerate)."""
+    if len(t) < 2:
+        return np.ones(len(t))
+    w = np.gradient(np.asarray(t, float))
+    return w if w.sum() > 0 else np.ones(len(t))
+
+
+def _hover(run, info) -> dict:
+    tr, g = run.truth, run.guidance
+    t, alt, source = hover_altitude(run)
+    out = {"altitude_source": source, "n_altitude_samples": int(len(t))}
+    if len(t):
+        w = _sample_weights(t)
+        h0, gam = _deadband(run, info, t)
+        dev = alt - h0
+        s, d = _wstats(alt, w), _wstats(dev, w)
+        ok = np.isfinite(dev) & np.isfinite(gam)
+        inside = ok & (np.abs(dev) <= gam)
+        out.update({
+            "altitude_target_m": float(np.nanmedian(h0)) if np.isfinite(h0).any() else None,
+            "deadband_half_width_m": float(np.nanmedian(gam)) if np.isfinite(gam).any() else None,
+            "altitude_mean_m": s["mean"], "altitude_std_m": s["std"], "altitude_min_m": s["min"],
+            "altitude_max_m": s["max"],
+            "altitude_error_mean_m": d["mean"], "altitude_error_std_m": d["std"],
+            "altitude_error_min_m": d["min"], "altitude_error_max_m": d["max"],
+            "altitude_error_max_abs_m": float(np.nanmax(np.abs(dev))) if np.isfinite(dev).any() else None,
+            "max_excursion_over_half_width": (float(np.max(np.abs(dev[ok]) / gam[ok]))
+                                              if ok.any() and np.all(gam[ok] > 0) else None),
+            "fraction_time_inside_deadband": (float(np.sum(w[ok] * inside[ok]) / np.sum(w[ok]))
+                                              if ok.any() and np.sum(w[ok]) > 0 else None),
+            "fraction_samples_inside_deadband": float(inside[ok].mean()) if ok.any() else None,
+        })
+    if len(tr) and np.isfinite(tr.altitude).any():
+        s = _wstats(tr.altitude, _time_weights(tr.t))
+        out.update({"radial_altitude_mean_m": s["mean"], "radial_altitude_std_m": s["std"],
+                    "radial_altitude_min_m": s["min"], "radial_altitude_max_m": s["max"]})
+    if len(g):
+        e = g.altitude_estimate - g.altitude_target
+        out["altitude_estimate_error_max_abs_m"] = float(np.nanmax(np.abs(e))) if np.isfinite(e).any() else None
+        zvs = Counter(g.zvs_type.tolist()).most_common(1)
+        out["zvs_type"] = zvs[0][0] if zvs else None
+    r0 = info.get("hover_point_m")
+    if r0 is not None and len(tr):
+        r0 = np.asarray(r0, float)
+        dist = np.linalg.norm(tr.r - r0, axis=1)
+        dense = np.linalg.norm(run.segment.r - r0, axis=1) if len(run.segment) else dist
+        out.update({"hover_point_m": r0,
+                    "distance_from_hover_point_mean_m": _wstats(dist, _time_weights(tr.t))["mean"],
+                    "distance_from_hover_point_max_m": float(max(dist.max(), dense.max())),
+                    "distance_from_hover_point_final_m": float(dist[-1]),
+                    "distance_source": "segment_knots" if len(run.segment) else "frame_states"})
+    return out
+
+
+def delta_v_summary(run, info) -> dict:
+    """Delta-v section: actual total and daily cost [m/s], commanded, and the ideal hovering cost.
+
+    Ideal daily cost: |a0| * 86400 s if ``nominal_acceleration_m_s2`` is given,
+    else the point-mass form chi^-2 P(chi, phi) Pi of Broschart Table 5.1 /
+    Eq. 5.38 at ``hover_point_m`` (both reported when available).
+    """
+    tr, th = run.truth, run.thrust
+    t0, t1 = run.t_span
+    span_s = t1 - t0
+    days = span_s / SECONDS_PER_DAY if span_s and span_s > 0 else float("nan")
+    total = float(tr.delta_v[-1] - tr.delta_v[0]) if len(tr) else float("nan")
+    start, end = burn_intervals(run)
+    cmd = float(np.sum(np.linalg.norm(th.burn_acc, axis=1) * th.burn_duration)
+                + np.sum(np.linalg.norm(th.open_loop, axis=1) * (th.t_end - th.t_start)))
+    out = {
+        "delta_v_total_m_s": total, "delta_v_per_day_m_s": total / days,
+        "delta_v_commanded_total_m_s": float(run.guidance.delta_v_commanded_total[-1]) if len(run.guidance) else None,
+        "delta_v_from_commands_m_s": cmd if len(th) else None,
+        "n_burns": int(len(start)), "burn_time_total_s": float(np.sum(end - start)),
+        "ideal_delta_v_per_day_m_s": None, "ideal_source": None,
+    }
+    r0 = info.get("hover_point_m")
+    gm, w = _body_constants(run, info)
+    if r0 is not None and gm and w:
+        r0 = np.asarray(r0, float)
+        rr = float(resonance_radius(gm, w))
+        chi = float(np.linalg.norm(r0) / rr)
+        lat = float(np.arcsin(r0[2] / np.linalg.norm(r0)))
+        table = float(ideal_delta_v_per_day(gm, w, r0))
+        out.update({"resonance_radius_m": rr, "chi": chi, "hover_latitude_deg": np.degrees(lat),
+                    "position_coefficient_P": float(position_coefficient(chi, lat)),
+                    "cost_scale_Pi_m_s_per_day": float(hover_cost_scale(gm, w)),
+                    "ideal_delta_v_per_day_table51_m_s": table,
+                    "ideal_delta_v_per_day_m_s": table, "ideal_source": "table_5_1_point_mass"})
+    a0 = info.get("nominal_acceleration_m_s2")
+    if a0 is not None:
+        a0n = float(np.linalg.norm(np.atleast_1d(np.asarray(a0, float))))
+        out.update({"nominal_acceleration_m_s2": a0n, "ideal_delta_v_per_day_a0_m_s": a0n * SECONDS_PER_DAY,
+                    "ideal_delta_v_per_day_m_s": a0n * SECONDS_PER_DAY, "ideal_source": "nominal_acceleration"})
+    ideal = out["ideal_delta_v_per_day_m_s"]
+    out["delta_v_ratio_to_ideal"] = out["delta_v_per_day_m_s"] / ideal if ideal else None
+    return out
+
+
+def _jacobi(run) -> dict:
+    tr = run.truth
+    if not len(tr):
+        return {}
+    d = tr.jacobi - tr.jacobi[0]
+    out = {"initial_m2_s2": tr.jacobi[0], "final_m2_s2": tr.jacobi[-1], "drift_final_m2_s2": d[-1],
+           "max_abs_drift_m2_s2": float(np.nanmax(np.abs(d))),
+           "note": "J is conserved only between burns (open-loop thrust included in J); "
+                   "coast_* values use frames without burns or open-loop changes"}
+    coast = coast_frames(run)
+    if coast is None:
+        out["coast_frames"] = None
+        return out
+    dj = np.diff(tr.jacobi, prepend=tr.jacobi[0])
+    c = np.cumsum(np.where(coast, dj, 0.0))
+    idx = np.arange(len(coast))
+    last_break = np.maximum.accumulate(np.where(~coast, idx, 0))
+    within = c - c[last_break]           # drift since the start of each contiguous coast arc
+    dt = np.diff(tr.t, prepend=tr.t[0])
+    coast_time = float(dt[coast].sum())
+    out.update({
+        "coast_frames": int(coast.sum()), "coast_time_s": coast_time,
+        "coast_arcs": int(np.sum(coast[1:] & ~coast[:-1]) + coast[0]),
+        "coast_drift_total_m2_s2": float(dj[coast].sum()),
+        "coast_max_abs_drift_m2_s2": float(np.abs(within).max()) if coast.any() else None,
+        "coast_max_abs_step_m2_s2": float(np.abs(dj[coast]).max()) if coast.any() else None,
+        "coast_drift_rate_m2_s3": float(dj[coast].sum() / coast_time) if coast_time > 0 else None,
+    })
+    return out
+
+
+def _estimation(run, info) -> dict:
+    est = run.estimates
+    if not len(est) or not len(run.truth):
+        return {"n_samples": 0}
+    al = scoring.align_run(run)
+    after = float(info.get("score_after_s", 3600.0))
+    t_from = run.t_span[0] + after
+    r = scoring.rms_error(al, t_from)
+    w = al.window(t_from)
+    per_axis, overall = scoring.fraction_within(w.error, w.sigma, 3.0)
+    _, overall_all = scoring.fraction_within(al.error, al.sigma, 3.0)
+    ns = scoring.nees_statistics(al, t_from)
+    u = est.updates
+    nis = scoring.nis_statistics(u.sensor, u.nis, u.dof, u.accepted)
+    return {
+        "filter_type": est.filter_type, "state_names": al.names,
+        "n_samples": int(len(al.t)), "n_unmatched_estimates": int(len(est) - len(al.t)),
+        "score_after_s": after, "score_from_time_s": t_from, "n_samples_scored": r.n,
+        "position_rms_m": r.position_m, "velocity_rms_m_s": r.velocity_m_s,
+        "position_rms_axis_m": dict(zip(("x", "y", "z"), r.position_axis_m)),
+        "velocity_rms_axis_m_s": dict(zip(("vx", "vy", "vz"), r.velocity_axis_m_s)),
+        "fraction_inside_3sigma": overall,
+        "fraction_inside_3sigma_axis": dict(zip(al.names, per_axis)),
+        "fraction_inside_3sigma_all_samples": overall_all,
+        "final_position_error_m": float(np.linalg.norm(al.error[-1, al.columns(scoring.POSITION_NAMES)])) if len(al.t) else None,
+        "final_position_3sigma_rss_m": float(3 * np.sqrt(np.trace(al.P[-1][np.ix_(*[al.columns(scoring.POSITION_NAMES)] * 2)]))) if len(al.t) else None,
+        "nees_mean": ns["mean"], "nees_dof": ns["dof"], "nees_sample_bounds_95": ns["sample_bounds"],
+        "nees_fraction_inside_sample_bounds": ns["fraction_inside"], "nees_mean_bounds_95": ns["mean_bounds"],
+        "nis": {s: {"n_updates": v["n_updates"], "n_used": v["n_used"], "mean_nis": v["mean_nis"],
+                    "mean_dof": v["mean_dof"], "mean_bounds_95": v["mean_bounds"],
+                    "fraction_inside_95": v["fraction_inside"], "consistent": v["consistent"]}
+                for s, v in nis.items()},
+    }
+
+
+def _measurements(run) -> dict:
+    counts = {s: {**c, "total": sum(c.values())} for s, c in run.estimates.counts.items()}
+    u = run.estimates.updates
+    for s in np.unique(u.sensor):
+        sel = u.sensor == s
+        counts.setdefault(str(s), {})
+        counts[str(s)].update({"logged_updates": int(sel.sum()), "logged_accepted": int(u.accepted[sel].sum())})
+    return {
+        "per_sensor": counts,
+        "lidar_samples": int(len(run.lidar)), "lidar_valid": int(run.lidar.valid.sum()),
+        "navcam_samples": int(len(run.navcam)), "navcam_valid": int(run.navcam.valid.sum()),
+    }
+
+
+def _events(run, info) -> dict:
+    tr = run.truth
+    contact = tr.in_contact
+    radius = np.linalg.norm(tr.r, axis=1)
+    esc_r = info.get("escape_radius_m")
+    out = {"impact": bool(contact.any()),
+           "impact_time_s": float(tr.t[np.argmax(contact)]) if contact.any() else None,
+           "min_altitude_m": float(np.nanmin(tr.altitude)) if np.isfinite(tr.altitude).any() else None,
+           "max_radius_m": float(radius.max()) if len(radius) else None,
+           "escape_radius_m": esc_r, "escape": None, "escape_time_s": None}
+    if esc_r is not None and len(tr):
+        esc = radius > esc_r
+        out.update(escape=bool(esc.any()), escape_time_s=float(tr.t[np.argmax(esc)]) if esc.any() else None)
+    return out
+
+
+def _recording(run) -> dict:
+    """Bag completeness: nodes' final published counts (Ack) against recorded counts."""
+    missing = {}
+    for node, topics in run.ack_counts.items():
+        for topic, n in topics.items():
+            gap = n - run.counts.get(topic, 0)
+            if gap:
+                missing[topic] = gap
+    return {"bag_truncated": run.truncated, "message_counts": run.counts,
+            "ack_published_counts": run.ack_counts, "ack_last_frame": run.ack_last_frame,
+            "published_minus_recorded": missing, "complete": (not run.truncated) and not any(
+                v > 0 for v in missing.values())}
+
+
+# --------------------------------------------------------------------------- entry point
+def summarize(run, scenario_info: dict | None = None) -> dict:
+    """summary.json content for one run (see module docstring for ``scenario_info`` keys).
+
+    Top level: scenario, spacecraft, bag and flat headline figures
+    (sim_duration_s, wall_time_s, real_time_factor, impact, escape,
+    delta_v_total_m_s, delta_v_per_day_m_s, ideal_delta_v_per_day_m_s,
+    position_error_rms_m, velocity_error_rms_m_s, fraction_inside_3sigma,
+    jacobi_drift_m2_s2, fraction_time_inside_deadband); then the sections
+    timing, hover, delta_v, jacobi, estimation, measurements, events,
+    recording. JSON-serialisable as is (``json.dumps(..., allow_nan=False)``).
+    """
+    info = dict(scenario_info or {})
+    sections = {
+        "timing": _timing(run, info),
+        "hover": _hover(run, info),
+        "delta_v": delta_v_summary(run, info),
+        "jacobi": _jacobi(run),
+        "estimation": _estimation(run, info),
+        "measurements": _measurements(run),
+        "events": _events(run, info),
+        "recording": _recording(run),
+    }
+    tm, dv, est, ev = (sections[k] for k in ("timing", "delta_v", "estimation", "events"))
+    headline = {  # flat copies of the key figures, for tables and the CLI
+        "sim_duration_s": tm["sim_duration_s"], "wall_time_s": tm["wall_time_s"],
+        "real_time_factor": tm["real_time_factor"], "impact": ev["impact"], "escape": ev["escape"],
+        "delta_v_total_m_s": dv["delta_v_total_m_s"], "delta_v_per_day_m_s": dv["delta_v_per_day_m_s"],
+        "ideal_delta_v_per_day_m_s": dv["ideal_delta_v_per_day_m_s"],
+        "position_error_rms_m": est.get("position_rms_m"), "velocity_error_rms_m_s": est.get("velocity_rms_m_s"),
+        "fraction_inside_3sigma": est.get("fraction_inside_3sigma"),
+        "jacobi_drift_m2_s2": sections["jacobi"].get("drift_final_m2_s2"),
+        "fraction_time_inside_deadband": sections["hover"].get("fraction_time_inside_deadband"),
+    }
+    out = {"schema_version": SCHEMA_VERSION, "scenario": info.get("name", info.get("scenario")),
+           "spacecraft": run.spacecraft, "bag": str(run.path), **headline, **sections}
+    return jsonable(out)
