@@ -9,6 +9,7 @@ and a rosbag2 ``metadata.yaml`` beside the .mcap so the run folder is a bag dire
 from __future__ import annotations
 
 import re
+import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -31,9 +32,17 @@ OFFERED_QOS = yaml.safe_dump([{
     "avoid_ros_namespace_conventions": False}], sort_keys=False)
 
 
+def _share_dir(pkg: str) -> Path:
+    try:
+        return Path(get_package_share_directory(pkg))
+    except (KeyError, LookupError, OSError, ValueError):
+        # no AMENT_PREFIX_PATH in the environment: the virtualenv is the prefix
+        return Path(sys.prefix) / "share" / pkg
+
+
 def _msg_text(type_name: str) -> str:
     pkg, _, name = type_name.partition("/msg/")
-    return (Path(get_package_share_directory(pkg)) / "msg" / f"{name}.msg").read_text()
+    return (_share_dir(pkg) / "msg" / f"{name}.msg").read_text()
 
 
 def message_definition(type_name: str) -> str:

@@ -49,7 +49,8 @@ def run_scenario_file(scenario_path, overrides=(), duration_s=None, seed=None, o
               f"{len(fq)} nodes, output {run_dir}", file=sys.stderr)
     result = run_graph(expanded.node_params, fq, run_dir, scenario.duration_s,
                        scenario.start_time_s, progress=progress, wall_timeout_s=wall_timeout_s)
-    info = dict(expanded.info, wall_time_s=result.wall_time_s, run_ok=result.ok,
+    info = dict(expanded.info, wall_time_s=result.wall_time_s, node_cpu_s=result.node_cpu_s,
+                run_ok=result.ok,
                 interrupted=result.interrupted, failures=result.failures)
     summary: dict = {"scenario": scenario.name, "run_ok": result.ok,
                      "interrupted": result.interrupted, "failures": result.failures}
@@ -58,7 +59,7 @@ def run_scenario_file(scenario_path, overrides=(), duration_s=None, seed=None, o
         run = read_run(run_dir)
         summary = summarize(run, info)
         summary.update({"run_ok": result.ok, "interrupted": result.interrupted,
-                        "failures": result.failures})
+                        "failures": result.failures, "node_cpu_s": result.node_cpu_s})
         summary["plots"] = [str(p) for p in make_plots(run, run_dir, info)]
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     for failure in result.failures:

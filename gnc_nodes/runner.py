@@ -54,6 +54,13 @@ def ros_environment(domain_id: int) -> dict[str, str]:
     env.update({"ROS_DOMAIN_ID": str(domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
                 "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp", "PYTHONUNBUFFERED": "1"})
     env.pop("ROS_STATIC_PEERS", None)
+    # one BLAS thread per node: the graph already runs one process per node on few cores
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    # the virtualenv is the ament prefix of the wheels, gnc_msgs and gnc_nodes
+    prefixes = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    if sys.prefix not in prefixes:
+        env["AMENT_PREFIX_PATH"] = os.pathsep.join([sys.prefix, *prefixes])
     return env
 
 
@@ -63,6 +70,16 @@ class NodeProcess:
     fq_name: str
     proc: subprocess.Popen
     log_path: Path
+    cpu_s: float = float("nan")  # user + system CPU time of the process, once it has exited
+
+    def poll(self):
+        """Like Popen.poll, but reaps with wait4 to keep the process's CPU time."""
+        if self.proc.returncode is None:
+            pid, status, usage = os.wait4(self.proc.pid, os.WNOHANG)
+            if pid:
+                self.proc.returncode = os.waitstatus_to_exitcode(status)
+                self.cpu_s = usage.ru_utime + usage.ru_stime
+        return self.proc.returncode
 
     def log_tail(self, lines: int = 12) -> str:
         try:
@@ -80,6 +97,7 @@ class GraphResult:
     wall_time_s: float = 0.0
     frames: int = 0
     sim_time_s: float = 0.0
+    node_cpu_s: dict[str, float] = field(default_factory=dict)
 
 
 def write_param_files(node_params: dict[str, dict], fq_names: dict[str, str], out: Path
@@ -189,8 +207,8 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
                 result.frames = tick.frame
                 result.sim_time_s = tick.t_end_s - start_time_s
                 bar.update(result.sim_time_s, tick.frame, final=tick.final)
-            running = [p for p in procs if p.proc.poll() is None]
-            failed = [p for p in procs if p.proc.poll() not in (None, 0)]
+            running = [p for p in procs if p.poll() is None]
+            failed = [p for p in procs if p.poll() not in (None, 0)]
             if failed:
                 for p in failed:
                     result.failures.append(
@@ -211,6 +229,7 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
     finally:
         _stop_all(procs)
         result.wall_time_s = time.monotonic() - t_wall0
+        result.node_cpu_s = {p.fq_name: p.cpu_s for p in procs}
         if node is not None:
             node.destroy_node()
             ctx.try_shutdown()
@@ -220,7 +239,7 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
 
 def _stop_all(procs: list[NodeProcess], grace_s: float = 15.0) -> None:
     """SIGINT everything still running (the recorder last), then SIGKILL stragglers."""
-    alive = [p for p in procs if p.proc.poll() is None]
+    alive = [p for p in procs if p.poll() is None]
     for p in sorted(alive, key=lambda p: p.name == "recorder"):
         try:
             p.proc.send_signal(signal.SIGINT)
@@ -228,8 +247,9 @@ def _stop_all(procs: list[NodeProcess], grace_s: float = 15.0) -> None:
             pass
     deadline = time.monotonic() + grace_s
     for p in alive:
-        try:
-            p.proc.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
+        while p.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if p.poll() is None:
             p.proc.kill()
-            p.proc.wait()
+            while p.poll() is None:
+                time.sleep(0.01)

@@ -293,6 +293,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
             "frame_length_s": s.frame_length_s, "hover_point_m": r0.tolist(),
             "gm": body.gm, "spin_rate": body.spin_rate, "body_model": body.model,
             "semi_axes_m": s.body.semi_axes_m if body.model != "polyhedron" else None,
+            "shape_vertices_m": (np.asarray(body.shape.vertices).tolist()
+                                 if body.model == "polyhedron" else None),
             "nominal_acceleration_m_s2": setup.a0_norm, "altitude_target_m": setup.h0,
             "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
             "thrust_m_s2": setup.thrust_max,

@@ -39,7 +39,7 @@ nodes:
     initial_sigma: [5.0, 5.0, 5.0, 0.002, 0.002, 0.002]
   guidance:
     mode: gdts_hover
-    hover_point_m: [400.0, 60.0, 80.0]
+    hover_point_m: [350.0, -100.0, 60.0]   # trailing edge (lon -16 deg): GDTS focuses there (Broschart §4.3)
     deadband_half_width_m: 10.0
     thrust_to_gravity_ratio: 80.0
   recorder: {}

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from gnc_msgs.msg import AltimeterRange, AltimeterRangeArray, TrajectorySegment
+from gnc_msgs.msg import AltimeterRangeArray, TrajectorySegment
 from gnc_nodes.models.measurements import altimeter_range
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
-from gnc_nodes.nodes.params import declare_body, declare_vector
+from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
 from gnc_nodes.nodes.sensor_common import sample_times, segment_trajectory
 
 
@@ -39,28 +39,19 @@ class Lidar(LockstepNode):
         out.header.frame_id = self.frame_id
         out.frame = tick.frame
         out.sensor = "lidar"
+        out.boresight.x, out.boresight.y, out.boresight.z = (float(c) for c in self.boresight)
+        out.sigma = float(self.sigma)
         times = sample_times(tick.t_start_s, tick.t_end_s, self.rate_hz)
         if times.size:
             r, _ = segment_trajectory(inputs["segment"]).sample(times)
             true_range = altimeter_range(self.body.shape, r, self.boresight)
             measured = true_range + self.sigma * self.rng.standard_normal(times.size)
             valid = np.isfinite(true_range) & (measured <= self.max_range)
-            bx, by, bz = (float(c) for c in self.boresight)
-            samples = []
-            for t, m, tr, ok in zip(times.tolist(), measured.tolist(), true_range.tolist(),
-                                    valid.tolist()):
-                s = AltimeterRange()
-                stamp_from_seconds(s.header.stamp, t)
-                s.header.frame_id = self.frame_id
-                s.range = m if ok else float("nan")
-                s.sigma = self.sigma
-                s.boresight.x, s.boresight.y, s.boresight.z = bx, by, bz
-                s.valid = ok
-                s.true_range = tr
-                samples.append(s)
-            out.samples = samples
+            out.time_s = to_float_array(times)
+            out.range = to_float_array(np.where(valid, measured, np.nan))
+            out.valid = valid.tolist()
+            out.true_range = to_float_array(true_range)
         self.pub.publish(out)
-
 
 def main(args=None):
     run_node(Lidar, args)

@@ -27,17 +27,18 @@ SENSOR_INPUTS = {  # sensor name -> (message type, topic relative to the namespa
 
 def measurements_from_batch(kind: str, batch) -> list[Measurement]:
     """Convert one sensor batch message into filter measurements (invalid samples kept as NaN)."""
+    if kind == ALTIMETER:
+        b = batch.boresight
+        boresight = np.array([b.x, b.y, b.z])
+        ranges = np.where(np.asarray(batch.valid, bool), np.frombuffer(batch.range), np.nan)
+        return [Measurement(t, ALTIMETER, h, batch.sigma, boresight)
+                for t, h in zip(np.frombuffer(batch.time_s).tolist(), ranges.tolist())]
     out = []
     for s in batch.samples:
         t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
-        if kind == ALTIMETER:
-            value = s.range if s.valid else float("nan")
-            b = s.boresight
-            out.append(Measurement(t, ALTIMETER, value, s.sigma, np.array([b.x, b.y, b.z])))
-        else:
-            d = s.direction
-            value = np.array([d.x, d.y, d.z]) if s.valid else np.full(3, np.nan)
-            out.append(Measurement(t, OPTICAL, value, s.sigma))
+        d = s.direction
+        value = np.array([d.x, d.y, d.z]) if s.valid else np.full(3, np.nan)
+        out.append(Measurement(t, OPTICAL, value, s.sigma))
     return out
 
 

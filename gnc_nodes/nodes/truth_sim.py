@@ -176,8 +176,9 @@ class TruthSim(GncNode):
                  self.body.dynamics.acceleration(self.y[:3], self.y[3:], np.zeros(3))[None, :],
                  self.y)
         final = self.duration_s == 0
+        t_start = self.t
         while True:
-            self._publish_frame(frame, self.t, knots, final)
+            self._publish_frame(frame, t_start, knots, final)
             waiting = [n for n in self.lockstep_nodes if n != self.get_fully_qualified_name()]
             self._spin_until(
                 executor,
