@@ -9,6 +9,7 @@ post-processed. Discovery is limited to localhost and every run takes its own RO
 """
 from __future__ import annotations
 
+import ctypes
 import fcntl
 import os
 import signal
@@ -113,6 +114,14 @@ def write_param_files(node_params: dict[str, dict], fq_names: dict[str, str], ou
     return files
 
 
+def _die_with_parent() -> None:
+    """Child-side set-up: get SIGTERM if the runner dies, so no node outlives its run."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
 def node_command(name: str, fq_name: str, param_file: Path) -> list[str]:
     ns, _, node = fq_name.rpartition("/")
     cmd = [sys.executable, "-m", f"gnc_nodes.nodes.{graph.NODE_SPECS[name].executable}",
@@ -197,7 +206,8 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
             with open(log_path, "w") as log:
                 proc = subprocess.Popen(node_command(name, fq_names[name], param_files[name]),
                                         env=env, stdout=log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL, start_new_session=True)
+                                        stdin=subprocess.DEVNULL, start_new_session=True,
+                                        preexec_fn=_die_with_parent)
             procs.append(NodeProcess(name, fq_names[name], proc, log_path))
         while True:
             executor.spin_once(timeout_sec=0.05)

@@ -33,6 +33,24 @@ def _payloads_by_topic(mcap_path: Path) -> dict[str, list[bytes]]:
     return out
 
 
+def _canonical_payloads(run_dir: Path) -> dict[str, list[bytes]]:
+    """Per topic, each message's CDR payload re-encoded by rosbags (independent codec).
+
+    Fast CDR leaves the alignment padding after strings uninitialised, so two identical
+    messages can differ in those bytes on the wire; re-encoding with zeroed padding keeps
+    every field value bit for bit (NaNs included) and drops only the garbage.
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    out = defaultdict(list)
+    with AnyReader([run_dir], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        for conn, _, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            out[conn.topic].append(bytes(reader.typestore.serialize_cdr(msg, conn.msgtype)))
+    return out
+
+
 @pytest.fixture(scope="module")
 def demo_runs(tmp_path_factory):
     """Two runs with the same seed and one with another seed (30 simulated minutes each)."""
@@ -50,12 +68,17 @@ def demo_runs(tmp_path_factory):
 
 def test_same_seed_gives_identical_bags(demo_runs):
     """DESIGN §4: same scenario and seed -> identical message streams (payload bytes; log time ignored)."""
-    a = _payloads_by_topic(demo_runs["a"][0] / "run.mcap")
-    b = _payloads_by_topic(demo_runs["b"][0] / "run.mcap")
+    a = _canonical_payloads(demo_runs["a"][0])
+    b = _canonical_payloads(demo_runs["b"][0])
     assert sorted(a) == sorted(b)
     for topic in a:
         assert len(a[topic]) == len(b[topic]), topic
-        assert a[topic] == b[topic], f"{topic}: payloads differ between identical runs"
+        if topic == "/gnc/ack":
+            # every node publishes here: each node's stream is deterministic (every ack names its
+            # node and frame), the interleaving of different publishers is not
+            assert sorted(a[topic]) == sorted(b[topic]), "acks differ between identical runs"
+        else:
+            assert a[topic] == b[topic], f"{topic}: payloads differ between identical runs"
 
 
 def test_other_seed_changes_measurements(demo_runs):
@@ -193,7 +216,10 @@ def test_node_that_stops_acknowledging_is_named(tmp_path):
     finally:
         os.kill(pid, signal.SIGCONT) if _alive(pid) else None
     assert proc.returncode == 1
-    assert "no acknowledgement within 5 s from ['/sc1/lidar']" in err
+    assert "no acknowledgement within 5 s from" in err
+    # the stalled node is named as silent; the nodes downstream of it say what they wait for
+    assert "/sc1/lidar (silent: stopped or hung)" in err
+    assert "/sc1/nav_filter (frame" in err and "waiting for lidar" in err
     assert _count_readable(out / "run.mcap") > 10
 
 

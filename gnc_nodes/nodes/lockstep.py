@@ -149,6 +149,13 @@ class LockstepNode(GncNode):
     def on_frame(self, tick: Tick, inputs: dict) -> None:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def waiting_for(self) -> str:
+        """Which inputs of the current frame are still missing, e.g. 'waiting for lidar'."""
+        k = self._next_frame
+        missing = ([] if k in self._ticks else ["tick"]) + [
+            key for key, first in self._inputs.items() if k >= first and k not in self._buffers[key]]
+        return "waiting for " + ", ".join(missing) if missing else "processing"
+
     def _on_tick(self, tick: Tick) -> None:
         self.started = True
         self._ticks[tick.frame] = tick
@@ -178,7 +185,7 @@ class LockstepNode(GncNode):
         startup_deadline = time.monotonic() + self.get_parameter("startup_timeout_s").value
         tick_timeout = self.get_parameter("tick_timeout_s").value
         last_ready = 0.0
-        last_activity = time.monotonic()
+        last_activity = last_report = time.monotonic()
         frame_seen = -1
         while not self.finished:
             executor.spin_once(timeout_sec=0.05)
@@ -194,11 +201,15 @@ class LockstepNode(GncNode):
                 continue
             if self._next_frame != frame_seen:
                 frame_seen, last_activity = self._next_frame, now
-            elif now - last_activity > tick_timeout:
+                last_report = now
+            elif now - last_report > 2.0:
+                # tell the master what this node is waiting for, so a stall names its cause
+                self._ready_pub.publish(self.make_ack(self._next_frame, self.waiting_for()))
+                last_report = now
+            if now - last_activity > tick_timeout:
                 raise RuntimeError(
                     f"{self.get_fully_qualified_name()}: frame {self._next_frame} incomplete after "
-                    f"{tick_timeout:.0f} s (inputs present: "
-                    f"{sorted(k for k in self._inputs if self._next_frame in self._buffers[k])})")
+                    f"{tick_timeout:.0f} s ({self.waiting_for()})")
         # Let the last ack leave before the process exits.
         for _ in range(5):
             executor.spin_once(timeout_sec=0.01)

@@ -64,13 +64,25 @@ class TruthSim(GncNode):
         self.ready: set[str] = set()
         self.commands: dict[int, ThrustCommand] = {}
         self.create_subscription(Ack, graph.ACK_TOPIC, self._on_ack, LOCKSTEP_QOS)
-        self.create_subscription(Ack, graph.READY_TOPIC, lambda m: self.ready.add(m.node),
-                                 LOCKSTEP_QOS)
+        self.node_status: dict[str, str] = {}
+        self.create_subscription(Ack, graph.READY_TOPIC, self._on_ready, LOCKSTEP_QOS)
         self.create_subscription(ThrustCommand, f"/{sc}/guidance/thrust_command",
                                  lambda m: self.commands.__setitem__(m.frame, m), LOCKSTEP_QOS)
 
     def _on_ack(self, ack: Ack) -> None:
         self.acks.setdefault(ack.frame, set()).add(ack.node)
+
+    def _on_ready(self, ack: Ack) -> None:
+        """Start-up announcements (frame -1) and the status reports of waiting nodes."""
+        if ack.frame < 0:
+            self.ready.add(ack.node)
+        else:
+            self.node_status[ack.node] = f"frame {ack.frame}: {ack.status}"
+
+    def _missing_report(self, frame: int, waiting: list[str]) -> str:
+        missing = sorted(set(waiting) - self.acks.get(frame, set()))
+        return ", ".join(
+            f"{n} ({self.node_status.get(n, 'silent: stopped or hung')})" for n in missing) or "-"
 
     # --- frame work -------------------------------------------------------------------
     def _integrate_frame(self, t_end: float, command: ThrustCommand | None):
@@ -185,7 +197,7 @@ class TruthSim(GncNode):
                 lambda: (self.acks.get(frame, set()).issuperset(waiting)
                          and (final or frame + 1 in self.commands)),
                 lambda: (f"frame {frame}: no acknowledgement within {self.ack_timeout_s:.0f} s from "
-                         f"{sorted(set(waiting) - self.acks.get(frame, set())) or '-'}"
+                         f"{self._missing_report(frame, waiting)}"
                          + ("" if final or frame + 1 in self.commands
                             else "; no thrust command for the next frame from guidance")),
                 self.ack_timeout_s)
