@@ -32,7 +32,7 @@ if ! stamp_ok gnc_msgs "$msg_hash" || ! "$VENV/bin/python" -c 'import gnc_msgs.m
   echo "setup: building interface package gnc_msgs (colcon, msg_defs/)"
   (
     export CMAKE_PREFIX_PATH="$VENV" AMENT_PREFIX_PATH="$VENV" PATH="$VENV/bin:$PATH"
-    rm -rf build/gnc_msgs
+    rm -rf build/gnc_msgs && mkdir -p build
     "$VENV/bin/colcon" --log-base build/log build --base-paths msg_defs --build-base build \
       --install-base "$VENV" --merge-install \
       --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF \
