@@ -44,7 +44,9 @@ fi
 pkg_hash=$(cat setup.py setup.cfg package.xml | sha256sum | cut -d' ' -f1)
 if ! stamp_ok gnc_nodes "$pkg_hash" || [ ! -x "$VENV/bin/gnc" ]; then
   echo "setup: installing gnc_nodes (editable) and registering it in the ament index"
-  "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e . 2>&1 | grep -v '^WARNING: Location' || true
+  mkdir -p build
+  "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e . \
+    > build/pip-editable.log 2>&1 || { tail -20 build/pip-editable.log >&2; echo "setup: editable install failed" >&2; exit 1; }
   "$VENV/bin/python" scripts/register_ament.py "$VENV"
   stamp_set gnc_nodes "$pkg_hash"
 fi

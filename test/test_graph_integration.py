@@ -229,3 +229,21 @@ def _alive(pid: int) -> bool:
         return True
     except ProcessLookupError:
         return False
+
+
+def test_two_concurrent_runs_do_not_hear_each_other(tmp_path):
+    """Each run has its own ROS domain and localhost-only discovery: two graphs at once on one
+    machine record exactly their own frames (a cross-talking graph would double the acks)."""
+    outs = [tmp_path / "one", tmp_path / "two"]
+    procs = [_start_gnc_run([str(SCENARIOS / "hover_demo.yaml"), "--duration", "600",
+                             "--seed", str(i)], out) for i, out in enumerate(outs)]
+    for proc in procs:
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+    from gnc_nodes.analysis.bag_reader import topic_counts
+    for out in outs:
+        counts = topic_counts(out)
+        assert counts["/gnc/tick"] == 11  # frames 0..10 of 60 s
+        assert counts["/gnc/ack"] == 5 * 11  # five lockstep nodes, one ack per frame each
+    a, b = (_canonical_payloads(out)["/sc1/lidar/ranges"] for out in outs)
+    assert a != b  # different seeds: each bag holds its own graph's measurements

@@ -6,7 +6,7 @@ from gnc_nodes.models.constants import G, G_BROSCHART_2006
 from gnc_nodes.models.gravity import (EllipsoidGravity, PointMassGravity, PolyhedronGravity,
                                       make_gravity)
 from gnc_nodes.models.shape import make_ellipsoid_mesh
-from physics_fixtures import shape_path, itokawa_1622, rng  # noqa: F401  (pytest fixtures)
+from conftest import shape_path
 
 ITOKAWA_RHO = 1900.0                                         # kg/m³ (notes §1.6, §5.4.1)
 

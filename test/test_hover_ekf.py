@@ -5,11 +5,12 @@ from scipy.integrate import solve_ivp
 
 from gnc_nodes.flight.hover_ekf import (ALTIMETER, OPTICAL, HoverEKF, Measurement, UpdateResult,
                                         gate_threshold)
-from gnc_nodes.flight.linear_propagation import Burn, LinearPropagator, ThrustSchedule
+from gnc_nodes.flight.linear_propagation import LinearPropagator
 from gnc_nodes.models import measurements as meas
 from gnc_nodes.models.gravity import EllipsoidGravity
 from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
 from gnc_nodes.models.shape import Ellipsoid
+from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
 # Itokawa-sized ellipsoid (535 x 294 x 209 m full extents), rho = 1900 kg/m^3, P = 12.132 h.
 AXES = (267.5, 147.0, 104.5)
@@ -130,16 +131,6 @@ def test_van_loan_process_noise_matches_lyapunov_integration():
         np.testing.assert_allclose(qd, ref, atol=1e-8 * np.max(np.abs(ref)))
     qd = prop.process_noise(0.5)
     assert qd[0, 0] == pytest.approx(q * 0.5 ** 3 / 3, rel=1e-3)
-
-
-def test_thrust_schedule_segments_split_at_burn_edges():
-    """Segments cover [t0, t1] exactly and carry open loop + active burns (exact arithmetic)."""
-    sched = ThrustSchedule([1.0, 0, 0], [Burn(2.0, 1.0, [0, 1.0, 0]), Burn(5.0, 0.0, [9.0, 9, 9])])
-    segs = sched.segments(0.0, 4.0)
-    assert [(a, b) for a, b, _ in segs] == [(0.0, 2.0), (2.0, 3.0), (3.0, 4.0)]
-    np.testing.assert_array_equal(segs[1][2], [1.0, 1.0, 0.0])
-    np.testing.assert_array_equal(sched.acc_at(3.0), [1.0, 0.0, 0.0])   # off at the end time
-    assert sched.segments(2.5, 2.7)[0][:2] == (2.5, 2.7)
 
 
 # ------------------------------------------------------------------ filter

@@ -1,5 +1,4 @@
 """GDTS w/OL hovering guidance with fixed-duration burns (Broschart §3.3, §4.3, §5.4.2, Eq. 5.45)."""
-import warnings
 
 import numpy as np
 import pytest
@@ -8,12 +7,13 @@ from scipy.integrate import solve_ivp
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
 from gnc_nodes.flight.hover_guidance import (BOUNDED_1D_ZVS, HoverGuidance, SampledDeadbandLaw,
                                              hover_setup)
-from gnc_nodes.flight.linear_propagation import Burn, LinearPropagator, ThrustSchedule
+from gnc_nodes.flight.linear_propagation import LinearPropagator
 from gnc_nodes.models import measurements as meas
 from gnc_nodes.models.gravity import EllipsoidGravity
 from gnc_nodes.models.hovering import overshoot_fraction
 from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
 from gnc_nodes.models.shape import Ellipsoid
+from gnc_nodes.models.thrust import ThrustSchedule
 
 # Itokawa-sized ellipsoid: 535 x 294 x 209 m full extents, rho = 1900 kg/m^3, P = 12.132 h
 # (R_r = 472 m). Hover point over the trailing edge (lon -16 deg), |r0| = 0.78 R_r, ZVS "+,+,-".

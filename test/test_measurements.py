@@ -62,8 +62,8 @@ def test_altimeter_jacobian_vs_finite_differences(shape):
 
 
 def test_altimeter_predict_uses_cached_cast_on_polyhedra():
-    """altimeter_predict (scalar Eq. 2.40 fast path for the ellipsoid, ray_cast_cached with face hints
-    for a mesh) equals the batch ray cast to 1e-9 m / 1e-12 in the normal, and misses give NaN."""
+    """altimeter_predict (shape.ray_cast_cached: scalar Eq. 2.40 for the ellipsoid, face hints for a
+    mesh) equals the batch ray cast to 1e-9 m / 1e-12 in the normal, and misses give NaN."""
     rng = np.random.default_rng(2)
     r, s = _random_rays(rng, 5)
     mesh = make_ellipsoid_mesh(535.0, 294.0, 209.0, 16, 32)

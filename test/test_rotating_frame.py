@@ -5,7 +5,6 @@ import pytest
 from gnc_nodes.models.constants import G_BROSCHART_2006, HOUR
 from gnc_nodes.models.gravity import EllipsoidGravity, PointMassGravity, PolyhedronGravity
 from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
-from physics_fixtures import itokawa_1622, rng  # noqa: F401  (pytest fixtures)
 
 
 def spin(period_h):

@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 
 from gnc_nodes.models.shape import Ellipsoid, Polyhedron, load_obj, make_ellipsoid_mesh
-from physics_fixtures import itokawa_1622, rng  # noqa: F401  (pytest fixtures)
 
 CUBE_OBJ = """# unit cube, CCW outward
 v 0 0 0
@@ -208,6 +207,33 @@ def test_ellipsoid_ray_cast_general_hit_on_surface(rng):
     np.testing.assert_allclose(n[hit], ell.surface_normal(p), atol=1e-12)  # Eq. 2.3
     assert np.all(np.sum(n[hit] * dirs[hit], axis=1) <= 0.0)              # near side
     assert np.all(ell.radial_altitude(origins) > 0)
+
+
+def test_ellipsoid_ray_cast_cached_equals_ray_cast(rng):
+    """Scalar single-ray cast == batch Eq. 2.40 on random rays: hits (face 0) and misses (face -1,
+    NaN) at the same rays, ranges and normals equal to rounding; the face hint is ignored."""
+    ell = Ellipsoid(300.0, 200.0, 100.0)
+    origins = rng.normal(size=(400, 3)) * [500.0, 400.0, 300.0]
+    origins[:20] *= 0.05                                      # some origins inside the body
+    dirs = rng.normal(size=(400, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    towards = rng.uniform(size=400) < 0.5                     # half aimed near the centre: hits
+    aim = -origins + rng.normal(size=(400, 3)) * 100.0
+    dirs[towards] = (aim / np.linalg.norm(aim, axis=1)[:, None])[towards]
+    h_ref, n_ref = ell.ray_cast(origins, dirs)
+    hit_ref = ~np.isnan(h_ref)
+    assert 100 < hit_ref.sum() < 300                          # both cases well represented
+    for i in range(len(origins)):
+        for hint in (None, 0, 7):
+            h, n, face = ell.ray_cast_cached(origins[i], dirs[i], hint)
+            if hit_ref[i]:
+                assert face == 0
+                assert h == pytest.approx(h_ref[i], rel=1e-12)
+                np.testing.assert_allclose(n, n_ref[i], rtol=0, atol=1e-12)
+            else:
+                assert face == -1 and np.isnan(h) and np.all(np.isnan(n))
+    h, n, face = ell.ray_cast_cached([900.0, 0, 0], (-1.0, 0, 0))    # array-likes accepted
+    assert h == pytest.approx(600.0, rel=1e-14) and face == 0 and n.shape == (3,)
 
 
 # --------------------------------------------------------------------------- polyhedron rays

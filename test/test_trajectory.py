@@ -7,8 +7,8 @@ from gnc_nodes.models.constants import DAY, HOUR
 from gnc_nodes.models.gravity import EllipsoidGravity
 from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
 from gnc_nodes.models.trajectory import HermiteTrajectory
-from gnc_nodes.truth.propagator import ThrustProfile, propagate
-from physics_fixtures import rng  # noqa: F401  (pytest fixtures)
+from gnc_nodes.models.thrust import Burn, ThrustSchedule
+from gnc_nodes.truth.propagator import propagate
 
 
 def quintic(t):
@@ -89,7 +89,7 @@ def reference(dyn, y0, edges, profile, tq):
     y, out = y0, []
     for ta, tb in zip(edges[:-1], edges[1:]):
         m = (tq >= ta) & (tq < tb)
-        sol = solve_ivp(dyn.make_rhs(profile.thrust_on(ta, tb)), (ta, tb), y, method="DOP853",
+        sol = solve_ivp(dyn.make_rhs(profile.acc_at(ta)), (ta, tb), y, method="DOP853",
                         rtol=1e-13, atol=1e-12, t_eval=np.r_[tq[m], tb])
         out.append(sol.y[:, :-1].T)
         y = sol.y[:, -1]
@@ -99,8 +99,9 @@ def reference(dyn, y0, edges, profile, tq):
 def test_hermite_of_propagator_knots_matches_reference_with_burns(dynamics, rng):
     dyn = dynamics
     r0 = np.array([700.0, 0.0, 100.0])
-    profile = ThrustProfile(burns=[(600.0, 660.0, [0, 2e-5, 0]), (1800.25, 1800.75, [-1e-4, 0, 5e-5]),
-                                   (3000.0, 3300.0, [0, 0, -1e-5])], constant=dyn.open_loop_thrust(r0))
+    profile = ThrustSchedule(dyn.open_loop_thrust(r0),
+                             [Burn(600.0, 60.0, [0, 2e-5, 0]), Burn(1800.25, 0.5, [-1e-4, 0, 5e-5]),
+                              Burn(3000.0, 300.0, [0, 0, -1e-5])])
     y0 = np.r_[r0, 0.001, -0.002, 0.0005]
     res = propagate(dyn, 0.0, y0, 2 * HOUR, profile)
     tr = HermiteTrajectory(res.t, res.r, res.v, res.a)
@@ -117,7 +118,7 @@ def test_hermite_orbit_with_bounded_knot_spacing(dynamics, rng):
     r = np.array([1500.0, 0.0, 200.0])
     y0 = np.r_[r, np.array([0, np.sqrt(dyn.mu / np.linalg.norm(r)), 0]) - np.cross(dyn.omega, r)]
     tq = np.sort(rng.uniform(0.0, DAY, 300))
-    ref = reference(dyn, y0, [0.0, DAY], ThrustProfile(), tq)
+    ref = reference(dyn, y0, [0.0, DAY], ThrustSchedule(), tq)
     for max_step, tol_r, tol_v in ((np.inf, 1e-3, 1e-6), (600.0, 1e-7, 1e-10)):
         res = propagate(dyn, 0.0, y0, DAY, max_step=max_step)
         p, v = HermiteTrajectory(*res[:4]).sample(tq)

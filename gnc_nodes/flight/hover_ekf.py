@@ -23,8 +23,9 @@ import numpy as np
 from scipy.special import erf
 from scipy.stats import chi2
 
-from gnc_nodes.flight.linear_propagation import Burn, LinearPropagator, ThrustSchedule
+from gnc_nodes.flight.linear_propagation import LinearPropagator
 from gnc_nodes.models import measurements as meas
+from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
 ALTIMETER = "altimeter"
 OPTICAL = "optical"

@@ -24,8 +24,9 @@ from typing import List, NamedTuple, Optional
 
 import numpy as np
 
-from gnc_nodes.flight.linear_propagation import Burn, LinearPropagator, ThrustSchedule
+from gnc_nodes.flight.linear_propagation import LinearPropagator
 from gnc_nodes.models import measurements as meas
+from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
 BOUNDED_1D_ZVS = "+,+,-"
 
@@ -102,13 +103,6 @@ class FramePlan(NamedTuple):
     open_loop_acc: np.ndarray
     burns: List[Burn]
     status: GuidanceStatus
-
-
-def _commanded_delta_v(t_ol, burns, t_start, t_end):
-    """Integral of |T_OL + T_DB| dt over [t_start, t_end] for non-overlapping burns (Eq. 5.39)."""
-    burn_time = sum(b.duration_s for b in burns)
-    dv = float(np.linalg.norm(t_ol)) * max(t_end - t_start - burn_time, 0.0)
-    return dv + sum(float(np.linalg.norm(t_ol + b.acc)) * b.duration_s for b in burns)
 
 
 class HoverGuidance:
@@ -287,8 +281,7 @@ class HoverGuidance:
 
         self._committed = ThrustSchedule(su.open_loop_acc, burns)
         status = GuidanceStatus(su.zvs_type, alt_est, alt_sigma, alt_est - su.h0, crossing_time,
-                                len(burns), _commanded_delta_v(su.open_loop_acc, burns, t_start, t_end),
-                                carried)
+                                len(burns), self._committed.delta_v(t_start, t_end), carried)
         return FramePlan(float(t_start), float(t_end), su.open_loop_acc.copy(), burns, status)
 
 
@@ -336,5 +329,5 @@ class SampledDeadbandLaw:
         t_start = float(times[0]) if len(times) else float(t_end)
         su = self.setup
         status = GuidanceStatus(su.zvs_type, np.nan, np.nan, np.nan, np.nan, len(burns),
-                                _commanded_delta_v(su.open_loop_acc, burns, t_start, t_end), 0.0)
+                                ThrustSchedule(su.open_loop_acc, burns).delta_v(t_start, t_end), 0.0)
         return FramePlan(t_start, float(t_end), su.open_loop_acc.copy(), burns, status)

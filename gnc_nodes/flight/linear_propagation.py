@@ -11,7 +11,8 @@ rotating frame [m, m/s], gravity linearised about r_ref:
     A  = [[0, I], [d2U/dr2|ref + diag(w^2, w^2, 0), [[0, 2w, 0], [-2w, 0, 0], 0]]]   (2.18)
     f0 = dU/dr|ref - d2U/dr2|ref r_ref                                                (2.19)
 
-with T the commanded thrust acceleration [m/s^2], piecewise constant. Over a
+with T the commanded thrust acceleration [m/s^2], piecewise constant
+(:class:`gnc_nodes.models.thrust.ThrustSchedule`). Over a
 step dt with constant T the solution is exact (Eq. 5.43 in augmented form, so
 A need not be invertible):
 
@@ -22,9 +23,9 @@ exactly with Van Loan's method (Van Loan 1978, "Computing integrals involving
 the matrix exponential"). Discrete matrices are cached per distinct dt until
 the next re-linearisation.
 """
-from typing import NamedTuple, Sequence
-
 import numpy as np
+
+from gnc_nodes.models.thrust import ThrustSchedule
 
 _ZERO3 = np.zeros(3)
 
@@ -49,63 +50,6 @@ def expm_small(m):
     for _ in range(s):
         e = e @ e
     return e
-
-
-class Burn(NamedTuple):
-    """Commanded dead-band burn: thrust acceleration ``acc`` [m/s^2, body-fixed] added to the open loop.
-
-    Active on [start_s, start_s + duration_s); times in simulation seconds.
-    """
-    start_s: float
-    duration_s: float
-    acc: np.ndarray
-
-    @property
-    def end_s(self):
-        return self.start_s + self.duration_s
-
-
-class ThrustSchedule:
-    """Piecewise-constant commanded thrust acceleration [m/s^2], body-fixed frame.
-
-    T(t) = open_loop_acc + sum of the burns active at t (right-continuous:
-    a burn is on at its start time and off at its end time).
-    """
-
-    def __init__(self, open_loop_acc=None, burns: Sequence[Burn] = ()):
-        self.open_loop_acc = np.array(_ZERO3 if open_loop_acc is None else open_loop_acc, float)
-        self.burns = [Burn(float(b[0]), float(b[1]), np.asarray(b[2], float))
-                      for b in burns if b[1] > 0.0]
-        edges = sorted({b.start_s for b in self.burns} | {b.end_s for b in self.burns})
-        self.breaks = np.array(edges, float)
-        self._n_breaks = len(edges)
-        # seg_acc[i] is the thrust on [breaks[i-1], breaks[i]); seg_acc[0] before the first edge.
-        mids = np.concatenate([[-np.inf], 0.5 * (self.breaks[:-1] + self.breaks[1:]), [np.inf]]) \
-            if len(edges) else np.array([0.0])
-        seg = np.tile(self.open_loop_acc, (len(mids), 1))
-        for b in self.burns:
-            seg[(mids >= b.start_s) & (mids < b.end_s)] += b.acc
-        self.seg_acc = seg
-
-    def acc_at(self, t):
-        """Thrust acceleration (3,) in force at time t [s]."""
-        return self.seg_acc[int(self.breaks.searchsorted(t, side="right")) if self._n_breaks else 0]
-
-    def segments(self, t0, t1):
-        """Constant-thrust pieces ``[(ta, tb, acc), ...]`` covering [t0, t1]."""
-        if t1 <= t0:
-            return []
-        i0 = int(np.searchsorted(self.breaks, t0, side="right"))
-        i1 = int(np.searchsorted(self.breaks, t1, side="left"))
-        cuts = [t0, *self.breaks[i0:i1].tolist(), t1]
-        return [(cuts[j], cuts[j + 1], self.seg_acc[i0 + j]) for j in range(len(cuts) - 1)]
-
-    def next_break(self, t):
-        """First on/off time strictly after t [s] (inf if none)."""
-        if not self._n_breaks:
-            return np.inf
-        i = int(self.breaks.searchsorted(t, side="right"))
-        return float(self.breaks[i]) if i < self._n_breaks else np.inf
 
 
 class LinearPropagator:

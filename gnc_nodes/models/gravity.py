@@ -16,6 +16,8 @@ import math
 from abc import ABC, abstractmethod
 
 import numpy as np
+
+from gnc_nodes.models.vectors import as_points
 from scipy.special import elliprd, elliprf
 
 from gnc_nodes.models.constants import G as G_DEFAULT
@@ -23,15 +25,6 @@ from gnc_nodes.models.shape import Ellipsoid, Polyhedron
 
 __all__ = ["GravityModel", "PointMassGravity", "EllipsoidGravity", "PolyhedronGravity",
            "make_gravity"]
-
-
-def _as_points(r):
-    r = np.asarray(r, dtype=float)
-    if r.shape == (3,):
-        return r.reshape(1, 3), True
-    if r.ndim != 2 or r.shape[1] != 3:
-        raise ValueError(f"r must have shape (3,) or (N, 3), got {r.shape}")
-    return r, False
 
 
 class GravityModel(ABC):
@@ -46,7 +39,7 @@ class GravityModel(ABC):
     def evaluate(self, r, potential=False, acceleration=True, hessian=False):
         """Compute only the requested quantities in one pass; returns a 3-tuple
         (U, ∇U, ∂²U) with None for the ones not requested."""
-        p, single = _as_points(r)
+        p, single = as_points(r)
         out = self._evaluate(p, potential, acceleration, hessian)
         return tuple(None if x is None else (x[0] if single else x) for x in out)
 
@@ -107,7 +100,7 @@ class PointMassGravity(GravityModel):
 
     def laplacian(self, r):
         """0 away from the origin."""
-        p, single = _as_points(r)
+        p, single = as_points(r)
         out = np.zeros(len(p))
         return out[0] if single else out
 
@@ -138,7 +131,7 @@ class EllipsoidGravity(GravityModel):
 
     def confocal_lambda(self, r):
         """λ(r) of Eq. B.5 [m²]: 0 inside or on the surface, else the positive root."""
-        p, single = _as_points(r)
+        p, single = as_points(r)
         lam = self._lambda(p * p)
         return lam[0] if single else lam
 
@@ -318,7 +311,7 @@ class PolyhedronGravity(GravityModel):
 
     def laplacian(self, r):
         """∇²U = −Gρ Σ_f ω_f (B.19): −4πGρ inside, 0 outside [1/s²]."""
-        p, single = _as_points(r)
+        p, single = as_points(r)
         out = -self._g_rho * self.polyhedron.solid_angle_sum(p)
         return out[0] if single else out
 

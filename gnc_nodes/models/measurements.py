@@ -46,42 +46,13 @@ def altimeter_range(shape, r, boresight):
 def altimeter_predict(shape, r, boresight, hint=None):
     """Fast single-ray prediction for the filter: ``(range [m], normal (3,), hint)``.
 
-    Uses ``shape.ray_cast_cached(origin, direction, hint_face)`` when the shape
-    has it (polyhedron local face cache, Broschart §2.4.1); for an ellipsoid
-    (``semi_axes`` attribute) the near root of Eq. 2.40 in scalar arithmetic,
-    identical to ``Ellipsoid.ray_cast`` (h > 0 and real root required); else
-    one ``ray_cast`` call. ``hint`` is the face index to start from (None if
-    unknown or not applicable). NaN range on a miss.
+    Calls ``shape.ray_cast_cached(origin, direction, hint_face)`` (scalar Eq. 2.40 for
+    the ellipsoid; local face cache for a polyhedron, Broschart §2.4.1), which equals
+    ``shape.ray_cast``. ``hint`` is the face index to start from (None if unknown);
+    the returned hint is None on a miss. NaN range on a miss.
     """
-    cached = getattr(shape, "ray_cast_cached", None)
-    if cached is not None:
-        h, n, face = cached(r, boresight, hint)
-        return float(h), np.asarray(n, float), (face if face is not None and face >= 0 else None)
-    axes = getattr(shape, "semi_axes", None)
-    if axes is not None:
-        return _ellipsoid_cast_single(axes, r, boresight) + (None,)
-    h, n = shape.ray_cast(np.reshape(r, (1, 3)), np.reshape(boresight, (1, 3)))
-    return float(h[0]), n[0], None
-
-
-def _ellipsoid_cast_single(axes, r, s):
-    """Near root of Eq. 2.39 for one ray, Python floats (the filter's hot path)."""
-    a, b, c = axes.tolist()
-    wx, wy, wz = 1.0 / (a * a), 1.0 / (b * b), 1.0 / (c * c)
-    rx, ry, rz = r.tolist()
-    sx, sy, sz = s.tolist()
-    qa = sx * sx * wx + sy * sy * wy + sz * sz * wz
-    qb = sx * rx * wx + sy * ry * wy + sz * rz * wz
-    qc = rx * rx * wx + ry * ry * wy + rz * rz * wz - 1.0
-    disc = qb * qb - qa * qc
-    if disc < 0.0:
-        return np.nan, np.full(3, np.nan)
-    h = (-qb - disc ** 0.5) / qa
-    if not h > 0.0:
-        return np.nan, np.full(3, np.nan)
-    nx, ny, nz = (rx + h * sx) * wx, (ry + h * sy) * wy, (rz + h * sz) * wz
-    inv = 1.0 / (nx * nx + ny * ny + nz * nz) ** 0.5
-    return h, np.array((nx * inv, ny * inv, nz * inv))
+    h, n, face = shape.ray_cast_cached(r, boresight, hint)
+    return float(h), np.asarray(n, float), (face if face is not None and face >= 0 else None)
 
 
 def altimeter_jacobian(range_m, normal, boresight):

@@ -24,6 +24,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gnc_nodes.models.vectors import as_points, row_norm
+
 __all__ = [
     "load_obj",
     "Ellipsoid",
@@ -35,22 +37,6 @@ __all__ = [
 _FOUR_PI = 4.0 * np.pi
 
 
-# ----------------------------------------------------------------------------- helpers
-def _as_points(x, name="points"):
-    """Return (N, 3) float64 view/copy of x and whether x was a single (3,) vector."""
-    x = np.asarray(x, dtype=float)
-    if x.shape == (3,):
-        return x.reshape(1, 3), True
-    if x.ndim != 2 or x.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (3,) or (N, 3), got {x.shape}")
-    return x, False
-
-
-def _row_norm(x):
-    return np.sqrt(np.einsum("...i,...i->...", x, x))
-
-
-# ----------------------------------------------------------------------------- OBJ I/O
 def load_obj(path):
     """Read a triangular Wavefront OBJ file.
 
@@ -122,6 +108,7 @@ class Ellipsoid:
         self.a, self.b, self.c = (float(v) for v in axes)
         self.semi_axes = axes
         self._inv_sq = 1.0 / axes**2  # diagonal of E, Eq. 2.2
+        self._inv_sq_floats = tuple(self._inv_sq.tolist())
 
     def __repr__(self):
         return f"Ellipsoid(a={self.a!r}, b={self.b!r}, c={self.c!r})"
@@ -139,7 +126,7 @@ class Ellipsoid:
 
     def shape_function(self, points):
         """S(r) = rᵀ E r − 1 (Eq. 2.1): < 0 inside, > 0 outside. (N,) or scalar."""
-        p, single = _as_points(points)
+        p, single = as_points(points)
         s = p**2 @ self._inv_sq - 1.0
         return s[0] if single else s
 
@@ -149,9 +136,9 @@ class Ellipsoid:
 
     def surface_normal(self, points):
         """Outward unit normal E ρ / |E ρ| at surface points ρ (Eq. 2.3)."""
-        p, single = _as_points(points)
+        p, single = as_points(points)
         n = p * self._inv_sq
-        n /= _row_norm(n)[:, None]
+        n /= row_norm(n)[:, None]
         return n[0] if single else n
 
     def radial_altitude(self, points):
@@ -159,37 +146,12 @@ class Ellipsoid:
 
         |r| − R_s(r̂) with R_s(û) = 1/sqrt(ûᵀ E û); negative inside.
         """
-        p, single = _as_points(points)
-        rn = _row_norm(p)
+        p, single = as_points(points)
+        rn = row_norm(p)
         with np.errstate(invalid="ignore", divide="ignore"):
             u = p / rn[:, None]
         alt = rn - 1.0 / np.sqrt(u**2 @ self._inv_sq)
         return alt[0] if single else alt
-
-    def _intersect_parallel(self, r, s0):
-        """Bundle of parallel rays (an altimeter over one frame): origins r (n, 3), ŝ (3,).
-
-        Only faces whose bounding sphere reaches the cylinder around the bundle can be hit,
-        so the exact test runs on those few faces instead of all F; same result as
-        :meth:`_intersect_all`.
-        """
-        rd = self._ray_data
-        centre = r.mean(axis=0)
-        rel = r - centre
-        spread = float(np.max(_row_norm(rel - np.outer(rel @ s0, s0))))
-        d = self.face_centroids - centre
-        lateral = _row_norm(d - np.outer(d @ s0, s0))
-        idx = np.flatnonzero(lateral <= spread + rd["radius"])
-        if idx.size == 0:
-            return np.full(len(r), np.inf), np.zeros(len(r), dtype=np.int64)
-        planes_t = rd["planes"][:, idx].reshape(-1, 3).T
-        shape = (len(r), 4, len(idx))
-        with np.errstate(all="ignore"):
-            h = self._valid_ranges((r @ planes_t).reshape(shape),
-                                   np.broadcast_to(s0 @ planes_t, (len(r), 4 * len(idx))
-                                                   ).reshape(shape), rd["offsets"][:, idx])
-        k = np.argmin(h, axis=1)
-        return h[np.arange(len(h)), k], idx[k]
 
     def ray_cast(self, origins, directions):
         """Altimeter ray cast, near-side root of Eq. 2.39 (Eq. 2.40).
@@ -201,8 +163,8 @@ class Ellipsoid:
         miss, point away, or start inside the ellipsoid (where the near root is
         behind the origin) give NaN range and NaN normal. Tangent rays count as hits.
         """
-        r, single = _as_points(origins, "origins")
-        s, _ = _as_points(directions, "directions")
+        r, single = as_points(origins, "origins")
+        s, _ = as_points(directions, "directions")
         r, s = np.broadcast_arrays(r, s)
         w = self._inv_sq
         qa = (s * s) @ w
@@ -215,8 +177,32 @@ class Ellipsoid:
         h = np.where(hit, h, np.nan)
         p = r + h[:, None] * s
         n = p * w
-        n /= _row_norm(n)[:, None]
+        n /= row_norm(n)[:, None]
         return (h[0], n[0]) if single else (h, n)
+
+    def ray_cast_cached(self, origin, direction, hint_face=None):
+        """Single altimeter ray, same interface as :meth:`Polyhedron.ray_cast_cached`.
+
+        origin (3,) [m], direction (3,) unit; hint_face is accepted and ignored (no faces).
+        Returns ``(range [m], normal (3,), 0)`` for a hit or ``(nan, [nan]*3, -1)`` for a
+        miss; the near root of Eq. 2.39 with the acceptance rule of :meth:`ray_cast`
+        (real root, h > 0), in Python floats: the filter's hot path.
+        """
+        wx, wy, wz = self._inv_sq_floats
+        rx, ry, rz = np.asarray(origin, dtype=float).reshape(3).tolist()
+        sx, sy, sz = np.asarray(direction, dtype=float).reshape(3).tolist()
+        qa = sx * sx * wx + sy * sy * wy + sz * sz * wz
+        qb = sx * rx * wx + sy * ry * wy + sz * rz * wz
+        qc = rx * rx * wx + ry * ry * wy + rz * rz * wz - 1.0
+        disc = qb * qb - qa * qc
+        if disc < 0.0:
+            return np.nan, np.full(3, np.nan), -1
+        h = (-qb - disc ** 0.5) / qa
+        if not h > 0.0:
+            return np.nan, np.full(3, np.nan), -1
+        nx, ny, nz = (rx + h * sx) * wx, (ry + h * sy) * wy, (rz + h * sz) * wz
+        inv = 1.0 / (nx * nx + ny * ny + nz * nz) ** 0.5
+        return h, np.array((nx * inv, ny * inv, nz * inv)), 0
 
 
 # ----------------------------------------------------------------------------- polyhedron
@@ -269,7 +255,7 @@ class Polyhedron:
 
         p0, p1, p2 = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
         cross = np.cross(p1 - p0, p2 - p1)  # Eq. 2.4 numerator; |cross| = 2 * area
-        twice_area = _row_norm(cross)
+        twice_area = row_norm(cross)
         if np.any(twice_area <= 0.0):
             bad = np.flatnonzero(twice_area <= 0.0)[:5]
             raise ValueError(f"degenerate (zero-area) faces, e.g. {bad.tolist()}")
@@ -307,8 +293,8 @@ class Polyhedron:
         nb = self.face_normals[self.edge_faces[:, 1]]
         ea = np.cross(t, na)
         eb = np.cross(-t, nb)
-        ea /= _row_norm(ea)[:, None]
-        eb /= _row_norm(eb)[:, None]
+        ea /= row_norm(ea)[:, None]
+        eb /= row_norm(eb)[:, None]
         self.edge_normals = np.stack([ea, eb], axis=1)
 
     # ------------------------------------------------------------------ construction
@@ -390,7 +376,7 @@ class Polyhedron:
     # ------------------------------------------------------------------ inside test
     def solid_angles(self, points):
         """Signed solid angle ω_f of every face seen from each point (Eq. 2.7), (N, F) or (F,)."""
-        p, single = _as_points(points)
+        p, single = as_points(points)
         rel = self.vertices[None, :, :] - p[:, None, :]
         d = np.sqrt(np.einsum("nvi,nvi->nv", rel, rel))
         w = self._solid_angle_kernel(d, self.face_offsets - p @ self.face_normals.T)
@@ -421,7 +407,7 @@ class Polyhedron:
 
     def solid_angle_sum(self, points):
         """S_poly(r) = Σ_f ω_f (Eq. 2.6): 4π inside, 2π on a face, 0 outside. (N,) or scalar."""
-        p, single = _as_points(points)
+        p, single = as_points(points)
         out = np.concatenate([self.solid_angles(chunk).sum(axis=1)
                               for chunk in self._chunks(p)])
         return out[0] if single else out
@@ -449,12 +435,12 @@ class Polyhedron:
         v, n = self.vertices, self.face_normals
         corners = v[self.faces]                                # (F, 3, 3)
         m = np.cross(np.roll(corners, -1, axis=1) - corners, n[:, None, :])
-        m /= _row_norm(m)[..., None]
+        m /= row_norm(m)[..., None]
         planes = np.ascontiguousarray(np.concatenate([n[None], m.transpose(1, 0, 2)], axis=0))
         tol = 1e-9 * float(np.max(np.abs(v)))                  # [m]: no cracks on shared edges
         offsets = np.concatenate([self.face_offsets[None],
                                   np.einsum("fki,fki->kf", m, corners) + tol], axis=0)
-        radius = np.max(_row_norm(corners - self.face_centroids[:, None, :]), axis=1)
+        radius = np.max(row_norm(corners - self.face_centroids[:, None, :]), axis=1)
         return dict(planes=planes, planes_t=np.ascontiguousarray(planes.reshape(-1, 3).T),
                     offsets=np.ascontiguousarray(offsets), tol=tol,
                     radius=radius * (1.0 + 1e-9) + 2.0 * tol)
@@ -503,9 +489,9 @@ class Polyhedron:
         rd = self._ray_data
         centre = r.mean(axis=0)
         rel = r - centre
-        spread = float(np.max(_row_norm(rel - np.outer(rel @ s0, s0))))
+        spread = float(np.max(row_norm(rel - np.outer(rel @ s0, s0))))
         d = self.face_centroids - centre
-        lateral = _row_norm(d - np.outer(d @ s0, s0))
+        lateral = row_norm(d - np.outer(d @ s0, s0))
         idx = np.flatnonzero(lateral <= spread + rd["radius"])
         if idx.size == 0:
             return np.full(len(r), np.inf), np.zeros(len(r), dtype=np.int64)
@@ -528,8 +514,8 @@ class Polyhedron:
         face's outward normal (N, 3); NaN for rays with no valid face (miss, pointing
         away, or from inside a convex region).
         """
-        r, single = _as_points(origins, "origins")
-        s, _ = _as_points(directions, "directions")
+        r, single = as_points(origins, "origins")
+        s, _ = as_points(directions, "directions")
         r, s = (np.ascontiguousarray(x) for x in np.broadcast_arrays(r, s))
         h, face = self.ray_cast_faces(r, s)
         hit = face >= 0
@@ -580,7 +566,7 @@ class Polyhedron:
             stack += [order[:len(order) // 2], order[len(order) // 2:]]
         rad_f = self._ray_data["radius"]
         centres = np.array([0.5 * (cen[i].min(axis=0) + cen[i].max(axis=0)) for i in leaves])
-        radii = np.array([np.max(_row_norm(cen[i] - c) + rad_f[i]) for i, c in zip(leaves, centres)])
+        radii = np.array([np.max(row_norm(cen[i] - c) + rad_f[i]) for i, c in zip(leaves, centres)])
         table = np.full((len(leaves), max(len(i) for i in leaves)), -1, dtype=np.int64)
         for k, i in enumerate(leaves):
             table[k, :len(i)] = i

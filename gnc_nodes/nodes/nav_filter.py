@@ -13,9 +13,8 @@ import numpy as np
 
 from gnc_msgs.msg import AltimeterRangeArray, NavEstimate, OpticalObservationArray, ThrustCommand
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
-from gnc_nodes.flight.linear_propagation import Burn
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
-from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
+from gnc_nodes.nodes.params import command_thrust, declare_body, declare_vector, to_float_array
 
 FILTER_TYPES = ("ekf",)
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz"]
@@ -40,14 +39,6 @@ def measurements_from_batch(kind: str, batch) -> list[Measurement]:
         value = np.array([d.x, d.y, d.z]) if s.valid else np.full(3, np.nan)
         out.append(Measurement(t, OPTICAL, value, s.sigma))
     return out
-
-
-def command_schedule(cmd: ThrustCommand):
-    v = cmd.open_loop_acceleration
-    burns = [Burn(b.start_time_s, b.duration_s,
-                  np.array([b.acceleration.x, b.acceleration.y, b.acceleration.z]))
-             for b in cmd.burns]
-    return np.array([v.x, v.y, v.z]), burns
 
 
 class NavFilter(LockstepNode):
@@ -84,7 +75,7 @@ class NavFilter(LockstepNode):
 
     def on_frame(self, tick, inputs) -> None:
         if "command" in inputs:
-            open_loop, burns = command_schedule(inputs["command"])
+            open_loop, burns = command_thrust(inputs["command"])
         else:
             open_loop, burns = np.zeros(3), []
         self.ekf.begin_frame(tick.t_start_s, tick.t_end_s, open_loop, burns)

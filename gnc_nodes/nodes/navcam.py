@@ -5,8 +5,6 @@ Publishes all observations of a frame in one OpticalObservationArray. See docs/n
 """
 from __future__ import annotations
 
-import numpy as np
-
 from gnc_msgs.msg import OpticalObservation, OpticalObservationArray, TrajectorySegment
 from gnc_nodes.models.measurements import optical_direction, perturb_direction
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds

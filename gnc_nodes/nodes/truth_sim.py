@@ -18,10 +18,11 @@ from rosgraph_msgs.msg import Clock
 from gnc_msgs.msg import Ack, BodyState, SpacecraftState, ThrustCommand, Tick, TrajectorySegment
 from gnc_nodes import graph
 from gnc_nodes.models.body import radial_altitude
+from gnc_nodes.models.thrust import ThrustSchedule
 from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, GncNode, run_node, stamp_from_seconds
-from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
+from gnc_nodes.nodes.params import command_thrust, declare_body, declare_vector, to_float_array
 from gnc_nodes.truth.propagator import propagate
-from gnc_nodes.truth.thrusters import Burn, ExecutionErrors, delta_v, execute
+from gnc_nodes.truth.thrusters import ExecutionErrors, execute
 
 
 class TruthSim(GncNode):
@@ -49,8 +50,7 @@ class TruthSim(GncNode):
         self.y = np.concatenate([r0, v0])
         self.t = self.t0
         self.delta_v_total = 0.0
-        self.open_loop = np.zeros(3)
-        self.last_burns: list[Burn] = []
+        self.executed = ThrustSchedule()    # thrust executed over the last frame
         self.impact = False
 
         sc = self.spacecraft
@@ -87,28 +87,14 @@ class TruthSim(GncNode):
     # --- frame work -------------------------------------------------------------------
     def _integrate_frame(self, t_end: float, command: ThrustCommand | None):
         """Propagate the truth to t_end with the executed command; returns the knots."""
-        if command is None:
-            ol_cmd, burns_cmd = np.zeros(3), []
-        else:
-            v = command.open_loop_acceleration
-            ol_cmd = np.array([v.x, v.y, v.z])
-            burns_cmd = [Burn(b.start_time_s, b.duration_s,
-                              np.array([b.acceleration.x, b.acceleration.y, b.acceleration.z]))
-                         for b in command.burns]
+        ol_cmd, burns_cmd = command_thrust(command) if command is not None else (np.zeros(3), [])
         ol, burns = execute(ol_cmd, burns_cmd, self.t, t_end, self.errors, self.rng)
-        knots = propagate(self.body.dynamics, self.t, self.y, t_end, burns=burns, open_loop=ol,
+        thrust = ThrustSchedule(ol, burns)
+        knots = propagate(self.body.dynamics, self.t, self.y, t_end, thrust,
                           rtol=self.rtol, atol=self.atol)
-        self.delta_v_total += delta_v(ol, burns, self.t, t_end)
-        self.open_loop = ol
-        self.last_burns = burns
+        self.delta_v_total += thrust.delta_v(self.t, t_end)
+        self.executed = thrust
         return knots
-
-    def _thrust_at(self, t: float) -> np.ndarray:
-        acc = self.open_loop.copy()
-        for b in self.last_burns:
-            if b.start_s <= t < b.end_s:
-                acc += b.acceleration
-        return acc
 
     def _publish_frame(self, frame: int, t_start: float, knots, final: bool) -> None:
         kt, kr, kv, ka, y_end = knots
@@ -127,7 +113,7 @@ class TruthSim(GncNode):
         self.pub_segment.publish(seg)
 
         r, v = y_end[:3], y_end[3:]
-        thrust = self._thrust_at(t_end)
+        thrust = self.executed.acc_at(t_end)
         state = SpacecraftState()
         state.header.stamp = stamp
         state.header.frame_id = self.frame_id
@@ -136,7 +122,7 @@ class TruthSim(GncNode):
         state.velocity.x, state.velocity.y, state.velocity.z = (float(c) for c in v)
         (state.thrust_acceleration.x, state.thrust_acceleration.y,
          state.thrust_acceleration.z) = (float(c) for c in thrust)
-        state.jacobi_constant = float(self.body.dynamics.jacobi(r, v, self.open_loop))
+        state.jacobi_constant = float(self.body.dynamics.jacobi(r, v, self.executed.open_loop_acc))
         state.delta_v_total = float(self.delta_v_total)
         state.altitude = float(radial_altitude(self.body, r)[0])
         state.in_contact = bool(self.impact)

@@ -12,16 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Burn:
-    start_s: float
-    duration_s: float
-    acceleration: np.ndarray  # [m/s^2] body-fixed frame
-
-    @property
-    def end_s(self) -> float:
-        return self.start_s + self.duration_s
+from gnc_nodes.models.thrust import Burn
 
 
 @dataclass(frozen=True)
@@ -54,34 +45,19 @@ def execute(open_loop: np.ndarray, burns: list[Burn], t_start: float, t_end: flo
             errors: ExecutionErrors, rng: np.random.Generator) -> tuple[np.ndarray, list[Burn]]:
     """Actual open-loop acceleration and burns, clipped to [t_start, t_end].
 
+    The ΔV of what was executed is ``ThrustSchedule(open_loop, burns).delta_v(t_start, t_end)``
+    (:mod:`gnc_nodes.models.thrust`).
+
     Random draws are made for every command in order, whether or not it is clipped away,
     so the random stream does not depend on the frame boundaries of later commands.
     """
     actual_ol = perturb_vector(np.asarray(open_loop, float), errors, rng)
     actual = []
     for burn in burns:
-        acc = perturb_vector(np.asarray(burn.acceleration, float), errors, rng)
+        acc = perturb_vector(np.asarray(burn.acc, float), errors, rng)
         start = burn.start_s + errors.timing_sigma_s * rng.standard_normal()
         duration = max(0.0, burn.duration_s + errors.timing_sigma_s * rng.standard_normal())
         start_c, end_c = max(start, t_start), min(start + duration, t_end)
         if end_c > start_c:
             actual.append(Burn(start_c, end_c - start_c, acc))
     return actual_ol, actual
-
-
-def delta_v(open_loop: np.ndarray, burns: list[Burn], t_start: float, t_end: float) -> float:
-    """[m/s] integral of |T_OL + T_burns| over [t_start, t_end] (Broschart Eq. 5.39).
-
-    Burns may overlap; the integral is exact for piecewise-constant thrust.
-    """
-    edges = sorted({t_start, t_end, *[b.start_s for b in burns], *[b.end_s for b in burns]})
-    edges = [t for t in edges if t_start <= t <= t_end]
-    total = 0.0
-    for a, b in zip(edges[:-1], edges[1:]):
-        mid = 0.5 * (a + b)
-        acc = np.array(open_loop, float)
-        for burn in burns:
-            if burn.start_s <= mid < burn.end_s:
-                acc = acc + burn.acceleration
-        total += float(np.linalg.norm(acc)) * (b - a)
-    return total

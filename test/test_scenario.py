@@ -1,0 +1,88 @@
+"""Scenario validation: every problem reported with its path, before anything starts."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from conftest import SCENARIOS
+from gnc_nodes.scenario import ScenarioError, apply_overrides, expand, load_scenario
+
+
+def _write(tmp_path, data) -> str:
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
+def _demo() -> dict:
+    return yaml.safe_load((SCENARIOS / "hover_demo.yaml").read_text())
+
+
+def test_shipped_scenarios_are_valid():
+    for name in ("hover_demo.yaml", "itokawa_hover.yaml"):
+        scenario, base = load_scenario(SCENARIOS / name)
+        info = expand(scenario, base).info
+        assert info["zvs_type"] == "+,+,-"  # a 1-D dead-band bounds only +,+,- (Table 4.1)
+
+
+def test_every_problem_is_reported_with_its_path(tmp_path):
+    data = _demo()
+    data["nodes"]["lidar"]["rate_hz"] = 0
+    data["nodes"]["lidar"]["colour"] = "red"
+    data["nodes"]["guidance"]["thrust_to_gravity_ratio"] = 500
+    data["frame_length_s"] = -1
+    data["body"]["semi_axes_m"] = [1, 2]
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_write(tmp_path, data))
+    problems = "\n".join(err.value.problems)
+    assert "nodes.lidar.rate_hz: Input should be greater than 0" in problems
+    assert "nodes.lidar.colour: Extra inputs are not permitted" in problems
+    assert "nodes.guidance.thrust_to_gravity_ratio: Input should be less than or equal to 100" in problems
+    assert "frame_length_s: Input should be greater than 0" in problems
+    assert "body.semi_axes_m: List should have at least 3 items" in problems
+    assert len(err.value.problems) == 5
+
+
+def test_semantic_problems(tmp_path):
+    data = _demo()
+    data["body"]["model"] = "polyhedron"
+    data["body"]["shape_file"] = "no/such/file.obj"
+    data["nodes"]["nav_filter"]["sensors"] = ["lidar", "navcam"]
+    del data["nodes"]["navcam"]
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_write(tmp_path, data))
+    problems = "\n".join(err.value.problems)
+    assert "body.shape_file: file not found" in problems
+    assert "nodes.nav_filter.sensors: 'navcam' is not a node of this scenario" in problems
+
+
+def test_hover_point_inside_the_body_is_rejected(tmp_path):
+    data = _demo()
+    data["nodes"]["guidance"]["hover_point_m"] = [10.0, 0.0, 0.0]
+    scenario, base = load_scenario(_write(tmp_path, data))
+    with pytest.raises(ScenarioError, match="hover_point_m: inside the body"):
+        expand(scenario, base)
+
+
+def test_overrides_reach_node_parameters_and_are_validated():
+    data = apply_overrides(_demo(), ["lidar.sigma_m=2.5", "body.density_kg_m3=2000", "seed=9"])
+    assert data["nodes"]["lidar"]["sigma_m"] == 2.5
+    assert data["body"]["density_kg_m3"] == 2000 and data["seed"] == 9
+    with pytest.raises(ScenarioError, match="nodes.navcam.rate_hz"):
+        load_scenario(SCENARIOS / "hover_demo.yaml", ["navcam.rate_hz=-3"])
+    scenario, base = load_scenario(SCENARIOS / "hover_demo.yaml", ["lidar.sigma_m=2.5"])
+    assert expand(scenario, base).node_params["lidar"]["sigma_m"] == 2.5
+
+
+def test_gnc_run_rejects_an_invalid_scenario_before_starting(tmp_path):
+    data = _demo()
+    data["nodes"]["navcam"]["sigma_rad"] = -1
+    out = tmp_path / "never"
+    proc = subprocess.run([sys.executable, "-m", "gnc_nodes.cli", "run", _write(tmp_path, data),
+                           "--out", str(out)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "nodes.navcam.sigma_rad: Input should be greater than or equal to 0" in proc.stderr
+    assert not out.exists()  # nothing was started or written
