@@ -87,3 +87,12 @@ class ThrustSchedule:
         for ta, tb, acc in self.segments(t0, t1):
             total += float(np.linalg.norm(acc)) * (tb - ta)
         return total
+
+
+def command_thrust(cmd) -> tuple[np.ndarray, list[Burn]]:
+    """A gnc_msgs/ThrustCommand (or the same message decoded from a bag) ->
+    (open-loop acceleration (3,), burns) [m/s^2, body frame]. Only field names are used."""
+    def vec(v):
+        return np.array([v.x, v.y, v.z], dtype=float)
+    burns = [Burn(b.start_time_s, b.duration_s, vec(b.acceleration)) for b in cmd.burns]
+    return vec(cmd.open_loop_acceleration), burns

@@ -36,14 +36,3 @@ def to_float_array(values) -> array.array:
     """numpy -> array('d') for float64[] message fields (about 10x faster to serialize)."""
     return array.array("d", np.ascontiguousarray(values, dtype=np.float64).tobytes())
 
-
-def vector3(msg) -> np.ndarray:
-    """geometry_msgs/Vector3 (or Point) -> (3,) array."""
-    return np.array([msg.x, msg.y, msg.z])
-
-
-def command_thrust(cmd) -> tuple[np.ndarray, list]:
-    """gnc_msgs/ThrustCommand -> (open-loop acceleration (3,), [Burn]) [m/s^2, body frame]."""
-    from gnc_nodes.models.thrust import Burn
-    burns = [Burn(b.start_time_s, b.duration_s, vector3(b.acceleration)) for b in cmd.burns]
-    return vector3(cmd.open_loop_acceleration), burns

@@ -18,9 +18,9 @@ from rosgraph_msgs.msg import Clock
 from gnc_msgs.msg import Ack, BodyState, SpacecraftState, ThrustCommand, Tick, TrajectorySegment
 from gnc_nodes import graph
 from gnc_nodes.models.body import radial_altitude
-from gnc_nodes.models.thrust import ThrustSchedule
+from gnc_nodes.models.thrust import ThrustSchedule, command_thrust
 from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, GncNode, run_node, stamp_from_seconds
-from gnc_nodes.nodes.params import command_thrust, declare_body, declare_vector, to_float_array
+from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
 from gnc_nodes.truth.propagator import propagate
 from gnc_nodes.truth.thrusters import ExecutionErrors, execute
 
