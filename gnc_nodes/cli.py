@@ -2,6 +2,7 @@
 
     gnc run scenarios/<name>.yaml [--set node.param=value ...] [--duration S] [--seed N] [--out DIR]
     gnc validate scenarios/<name>.yaml [--set ...]
+    gnc replay <run dir or .mcap> [--filter NAME] [--set nav_filter.param=value ...] [--params FILE] [--out DIR]
     gnc bench [--hours H]
 """
 from __future__ import annotations
@@ -12,7 +13,7 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from gnc_nodes.scenario import ScenarioError, expand, load_scenario
+from gnc_nodes.scenario import ScenarioError, expand, load_scenario, resolve_shape_file
 
 
 def _scenario_args(p: argparse.ArgumentParser) -> None:
@@ -40,8 +41,10 @@ def run_scenario_file(scenario_path, overrides=(), duration_s=None, seed=None, o
     if run_dir.exists() and any(run_dir.iterdir()):
         raise SystemExit(f"gnc run: output directory {run_dir} exists and is not empty")
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "scenario.yaml").write_text(
-        _dump_yaml(scenario.model_dump(by_alias=True, exclude_none=True)))
+    stored = scenario.model_dump(by_alias=True, exclude_none=True)
+    if scenario.body.shape_file:  # the stored copy must resolve from the run folder too
+        stored["body"]["shape_file"] = resolve_shape_file(scenario, base)
+    (run_dir / "scenario.yaml").write_text(_dump_yaml(stored))
     expanded.node_params["recorder"]["output_dir"] = str(run_dir.resolve())
     fq = expanded.info["node_names"]
     if progress:
@@ -90,9 +93,19 @@ def main(argv=None) -> int:
     p_run = sub.add_parser("run", help="run a scenario graph and record it")
     _scenario_args(p_run)
     p_run.add_argument("--out", default=None, help="run folder (default bags/<scenario>-<UTC>)")
+    p_run.add_argument("--params", default=None, metavar="FILE",
+                       help="nav_filter parameters (e.g. the best configuration of gnc tune)")
     p_run.add_argument("--quiet", action="store_true", help="no progress line")
     p_val = sub.add_parser("validate", help="validate a scenario without running it")
     _scenario_args(p_val)
+    p_rep = sub.add_parser("replay", help="replay a recorded run into a fresh nav_filter")
+    p_rep.add_argument("bag", help="run folder or .mcap file of a gnc run")
+    p_rep.add_argument("--filter", default=None, help="estimator (filter_type), e.g. ekf")
+    p_rep.add_argument("--set", dest="overrides", action="append", default=[],
+                       metavar="nav_filter.PARAM=VALUE", help="override a filter parameter")
+    p_rep.add_argument("--params", default=None, metavar="FILE", help="nav_filter parameter file")
+    p_rep.add_argument("--out", default=None, help="output folder (default bags/replay-<run>-<UTC>)")
+    p_rep.add_argument("--quiet", action="store_true", help="no progress line")
     p_bench = sub.add_parser("bench", help="benchmarks: gravity models and the full graph")
     p_bench.add_argument("--hours", type=float, default=24.0, help="simulated hours of the "
                          "Itokawa hovering graph benchmark")
@@ -107,14 +120,27 @@ def main(argv=None) -> int:
                   f"ZVS {expanded.info['zvs_type']}, h0 = {expanded.info['altitude_target_m']:.1f} m)")
             return 0
         if args.command == "run":
+            if args.params:
+                from gnc_nodes.replay_graph import read_params_file
+                args.overrides = [f"nav_filter.{k}={json.dumps(v)}"
+                                  for k, v in read_params_file(args.params).items()] + args.overrides
             run_dir, summary = run_scenario_file(args.scenario, args.overrides, args.duration,
                                                  args.seed, args.out, progress=not args.quiet)
+            _print_summary(run_dir, summary)
+            return 0 if summary.get("run_ok") else 1
+        if args.command == "replay":
+            from gnc_nodes.replay_graph import run_replay
+            run_dir, summary = run_replay(args.bag, args.filter, args.overrides, args.params,
+                                          args.out, progress=not args.quiet)
             _print_summary(run_dir, summary)
             return 0 if summary.get("run_ok") else 1
         if args.command == "bench":
             from gnc_nodes.bench import main as bench_main
             return bench_main(args)
     except ScenarioError as exc:
+        print(f"gnc {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # ReplayError and other input problems: a clear one-line error
         print(f"gnc {args.command}: {exc}", file=sys.stderr)
         return 2
     except FileNotFoundError as exc:

@@ -89,6 +89,18 @@ NODE_SPECS: dict[str, NodeSpec] = {
                     "/{sc}/nav/estimate": "gnc_msgs/msg/NavEstimate"},
         description="GDTS hovering guidance with an altitude dead-band and fixed-duration burns.",
     ),
+    "bag_player": NodeSpec(
+        executable="bag_player",
+        namespaced=False,
+        publishes={CLOCK_TOPIC: "rosgraph_msgs/msg/Clock", TICK_TOPIC: "gnc_msgs/msg/Tick",
+                   ACK_TOPIC: "gnc_msgs/msg/Ack",
+                   "/{sc}/lidar/ranges": "gnc_msgs/msg/AltimeterRangeArray",
+                   "/{sc}/navcam/observations": "gnc_msgs/msg/OpticalObservationArray",
+                   "/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand",
+                   "/{sc}/truth/state": "gnc_msgs/msg/SpacecraftState"},
+        subscribes={ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
+        description="Replays a recorded run (sensors, commands, truth, clock) as lockstep master.",
+    ),
     "recorder": NodeSpec(
         executable="recorder",
         namespaced=False,

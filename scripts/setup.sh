@@ -41,7 +41,7 @@ if ! stamp_ok gnc_msgs "$msg_hash" || ! "$VENV/bin/python" -c 'import gnc_msgs.m
   stamp_set gnc_msgs "$msg_hash"
 fi
 
-pkg_hash=$(cat setup.py setup.cfg package.xml | sha256sum | cut -d' ' -f1)
+pkg_hash=$(cat setup.py setup.cfg setup_nodes.py package.xml | sha256sum | cut -d' ' -f1)
 if ! stamp_ok gnc_nodes "$pkg_hash" || [ ! -x "$VENV/bin/gnc" ]; then
   echo "setup: installing gnc_nodes (editable) and registering it in the ament index"
   mkdir -p build

@@ -1,0 +1,165 @@
+"""``gnc replay``: a recorded run fed through a fresh nav_filter over DDS.
+
+The graph is bag_player (clock master; plays the recorded clock, sensor batches, flown
+thrust commands and truth), one nav_filter of any configuration, and the recorder. The new
+bag holds the new estimates beside the recorded truth and is scored and plotted like a
+``gnc run`` output. The filter configuration starts from the recorded run's own
+``params/nav_filter.yaml``, then ``--params FILE``, then ``--set`` overrides.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+import yaml
+
+from gnc_nodes import graph
+from gnc_nodes.flight.frame_navigation import SENSOR_KINDS, NavigatorConfig
+from gnc_nodes.nodes.params import BODY_PARAMETERS
+
+SENSOR_TOPIC = {"lidar": "/{sc}/lidar/ranges", "navcam": "/{sc}/navcam/observations"}
+
+
+class ReplayError(ValueError):
+    """A replay request that cannot run; the message names the problem."""
+
+
+def resolve_run(path) -> tuple[Path, Path]:
+    """(run folder, .mcap file) from either of them."""
+    p = Path(path)
+    if not p.exists():
+        raise ReplayError(f"no such run folder or bag: {p}")
+    if p.is_dir():
+        bags = sorted(p.glob("*.mcap"))
+        if not bags:
+            raise ReplayError(f"{p}: no .mcap file in this folder")
+        return p, bags[0]
+    with open(p, "rb") as f:
+        if f.read(8) != b"\x89MCAP0\r\n":
+            raise ReplayError(f"{p}: not an MCAP file")
+    return p.parent, p
+
+
+def read_params_file(path) -> dict:
+    """Parameters of nav_filter from a ROS params file ({node: {ros__parameters: {...}}})
+    or a flat {param: value} mapping."""
+    p = Path(path)
+    if not p.is_file():
+        raise ReplayError(f"parameter file not found: {p}")
+    data = yaml.safe_load(p.read_text()) or {}
+    if not isinstance(data, dict):
+        raise ReplayError(f"{p}: expected a mapping of parameters")
+    for key, value in data.items():
+        if isinstance(value, dict) and "ros__parameters" in value:
+            if key.rsplit("/", 1)[-1] == "nav_filter" or len(data) == 1:
+                return dict(value["ros__parameters"])
+    if any(isinstance(v, dict) and "ros__parameters" in v for v in data.values()):
+        raise ReplayError(f"{p}: no nav_filter section")
+    return data
+
+
+def filter_parameters(run_dir: Path, params_file=None, overrides=(), filter_type=None) -> dict:
+    """The replay filter's complete ROS parameters; every problem raises ReplayError."""
+    recorded = run_dir / "params" / "nav_filter.yaml"
+    if recorded.is_file():
+        params = read_params_file(recorded)
+    elif params_file is None:
+        raise ReplayError(f"{run_dir}: no params/nav_filter.yaml beside the bag; pass --params "
+                          "with the filter and body parameters")
+    else:
+        params = {}
+    if params_file is not None:
+        params.update(read_params_file(params_file))
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ReplayError(f"--set {item}: expected nav_filter.param=value")
+        key = key.removeprefix("nav_filter.")
+        params[key] = yaml.safe_load(value)
+    if filter_type is not None:
+        params["filter_type"] = filter_type
+    allowed = set(vars(NavigatorConfig())) | set(BODY_PARAMETERS) | {
+        "seed", "spacecraft", "frame_id", "expected_subscribers", "use_sim_time",
+        "startup_timeout_s", "tick_timeout_s"}
+    unknown = sorted(set(params) - allowed)
+    if unknown:
+        raise ReplayError(f"unknown nav_filter parameter(s) {unknown}; valid: "
+                          f"{sorted(set(vars(NavigatorConfig())) | set(BODY_PARAMETERS))}")
+    config = NavigatorConfig(**{k: params[k] for k in vars(NavigatorConfig()) if k in params})
+    try:
+        config.validate()
+    except ValueError as exc:
+        raise ReplayError(str(exc)) from None
+    return params
+
+
+def _scenario_info(run_dir: Path) -> dict:
+    from gnc_nodes.scenario import expand, load_scenario
+    scen = run_dir / "scenario.yaml"
+    if not scen.is_file():
+        return {}
+    scenario, base = load_scenario(scen)
+    return expand(scenario, base).info
+
+
+def run_replay(path, filter_type=None, overrides=(), params_file=None, out=None,
+               progress=True, wall_timeout_s=None) -> tuple[Path, dict]:
+    """Replay one recorded run through a fresh nav_filter; returns (new run dir, summary)."""
+    from gnc_nodes.analysis.bag_reader import read_run, topic_counts
+    from gnc_nodes.analysis.plots import make_plots
+    from gnc_nodes.analysis.summary import summarize
+    from gnc_nodes.runner import run_graph
+
+    run_dir, bag = resolve_run(path)
+    params = filter_parameters(run_dir, params_file, overrides, filter_type)
+    sc = params.get("spacecraft", "sc1")
+    counts = topic_counts(bag)
+    needed = [SENSOR_TOPIC[s].format(sc=sc) for s in params.get("sensors", ["lidar", "navcam"])]
+    needed += [f"/{sc}/guidance/thrust_command"]
+    for topic in needed + [graph.TICK_TOPIC]:
+        if not counts.get(topic):
+            raise ReplayError(f"{bag}: no messages on {topic}, which the filter needs")
+    if not counts.get(f"/{sc}/truth/state"):
+        raise ReplayError(f"{bag}: no truth (/{sc}/truth/state): nothing to score against")
+
+    names = ["bag_player", "nav_filter", "recorder"]
+    fq = {"bag_player": "/bag_player", "nav_filter": f"/{sc}/nav_filter", "recorder": "/recorder"}
+    expected = graph.expected_subscribers(names, sc)
+    common = {"spacecraft": sc, "frame_id": params.get("frame_id", "body_fixed"),
+              "seed": int(params.get("seed", 0)), "use_sim_time": True,
+              "expected_subscribers": [f"{t}={c}" for t, c in sorted(expected.items())]}
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S.%fZ")
+    out_dir = Path(out) if out else Path("bags") / f"replay-{run_dir.name}-{stamp}"
+    if out_dir.exists() and any(out_dir.iterdir()):
+        raise ReplayError(f"output directory {out_dir} exists and is not empty")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    node_params = {
+        "bag_player": {**common, "bag": str(bag.resolve()), "required_topics": needed,
+                       "lockstep_nodes": [fq["nav_filter"]],
+                       "ready_nodes": [fq["nav_filter"], fq["recorder"]]},
+        "nav_filter": {**params, **common},
+        "recorder": {**common, "output_dir": str(out_dir.resolve()),
+                     "lockstep_nodes": [fq["bag_player"], fq["nav_filter"]],
+                     "topics": [f"{t}|{ty}" for t, ty in graph.recorded_topics(names, sc).items()]},
+    }
+    info = _scenario_info(run_dir)
+    duration = float(info.get("duration_s", 0.0)) or 86400.0
+    (out_dir / "replay.yaml").write_text(yaml.safe_dump(
+        {"source_bag": str(bag.resolve()), "nav_filter": params}, sort_keys=False))
+    if progress:
+        print(f"gnc replay: {bag} -> {out_dir} (filter {params.get('filter_type', 'ekf')})",
+              file=sys.stderr)
+    result = run_graph(node_params, fq, out_dir, duration, float(params.get("start_time_s", 0.0)),
+                       progress=progress, wall_timeout_s=wall_timeout_s)
+    summary = {"source_bag": str(bag), "run_ok": result.ok, "failures": result.failures}
+    if (out_dir / "run.mcap").exists():
+        run = read_run(out_dir)
+        info = dict(info, wall_time_s=result.wall_time_s, scenario=f"replay of {run_dir.name}")
+        summary = {**summarize(run, info), **summary, "node_cpu_s": result.node_cpu_s}
+        summary["plots"] = [str(p) for p in make_plots(run, out_dir, info)]
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    for failure in result.failures:
+        print(f"gnc replay: {failure}", file=sys.stderr)
+    return out_dir, summary
