@@ -126,14 +126,27 @@ def recorded_topics(nodes: list[str], spacecraft: str) -> dict[str, str]:
     return dict(sorted(topics.items()))
 
 
-def expected_subscribers(nodes: list[str], spacecraft: str, with_recorder: bool = True
-                         ) -> dict[str, int]:
+#: nav_filter's sensor inputs: it subscribes only to the sensors of its ``sensors`` parameter
+FILTER_SENSOR_TOPICS = {"lidar": "/{sc}/lidar/ranges", "navcam": "/{sc}/navcam/observations"}
+
+
+def subscriptions(name: str, filter_sensors=None) -> list[str]:
+    """Topic templates a node subscribes to (nav_filter: only its configured sensors)."""
+    topics = list(NODE_SPECS[name].subscribes)
+    if name == "nav_filter" and filter_sensors is not None:
+        dropped = {t for s, t in FILTER_SENSOR_TOPICS.items() if s not in filter_sensors}
+        topics = [t for t in topics if t not in dropped]
+    return topics
+
+
+def expected_subscribers(nodes: list[str], spacecraft: str, with_recorder: bool = True,
+                         filter_sensors=None) -> dict[str, int]:
     """Topic -> number of subscribing node processes in this graph."""
     counts: dict[str, int] = {}
     for name in nodes:
         if name == "recorder":
             continue
-        for tmpl in NODE_SPECS[name].subscribes:
+        for tmpl in subscriptions(name, filter_sensors):
             topic = resolve(tmpl, spacecraft)
             counts[topic] = counts.get(topic, 0) + 1
     if with_recorder:

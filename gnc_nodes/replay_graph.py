@@ -16,10 +16,9 @@ from pathlib import Path
 import yaml
 
 from gnc_nodes import graph
-from gnc_nodes.flight.frame_navigation import SENSOR_KINDS, NavigatorConfig
+from gnc_nodes.flight.frame_navigation import NavigatorConfig
 from gnc_nodes.nodes.params import BODY_PARAMETERS
 
-SENSOR_TOPIC = {"lidar": "/{sc}/lidar/ranges", "navcam": "/{sc}/navcam/observations"}
 
 
 class ReplayError(ValueError):
@@ -87,12 +86,12 @@ def filter_parameters(run_dir: Path, params_file=None, overrides=(), filter_type
     if unknown:
         raise ReplayError(f"unknown nav_filter parameter(s) {unknown}; valid: "
                           f"{sorted(set(vars(NavigatorConfig())) | set(BODY_PARAMETERS))}")
-    config = NavigatorConfig(**{k: params[k] for k in vars(NavigatorConfig()) if k in params})
     try:
+        config = NavigatorConfig.from_parameters(params)
         config.validate()
     except ValueError as exc:
         raise ReplayError(str(exc)) from None
-    return params
+    return {**params, **{k: getattr(config, k) for k in vars(config) if k in params}}
 
 
 def _scenario_info(run_dir: Path) -> dict:
@@ -116,7 +115,8 @@ def run_replay(path, filter_type=None, overrides=(), params_file=None, out=None,
     params = filter_parameters(run_dir, params_file, overrides, filter_type)
     sc = params.get("spacecraft", "sc1")
     counts = topic_counts(bag)
-    needed = [SENSOR_TOPIC[s].format(sc=sc) for s in params.get("sensors", ["lidar", "navcam"])]
+    needed = [graph.FILTER_SENSOR_TOPICS[s].format(sc=sc)
+              for s in params.get("sensors", ["lidar", "navcam"])]
     needed += [f"/{sc}/guidance/thrust_command"]
     for topic in needed + [graph.TICK_TOPIC]:
         if not counts.get(topic):
@@ -126,7 +126,7 @@ def run_replay(path, filter_type=None, overrides=(), params_file=None, out=None,
 
     names = ["bag_player", "nav_filter", "recorder"]
     fq = {"bag_player": "/bag_player", "nav_filter": f"/{sc}/nav_filter", "recorder": "/recorder"}
-    expected = graph.expected_subscribers(names, sc)
+    expected = graph.expected_subscribers(names, sc, filter_sensors=params.get("sensors"))
     common = {"spacecraft": sc, "frame_id": params.get("frame_id", "body_fixed"),
               "seed": int(params.get("seed", 0)), "use_sim_time": True,
               "expected_subscribers": [f"{t}={c}" for t, c in sorted(expected.items())]}
@@ -140,7 +140,7 @@ def run_replay(path, filter_type=None, overrides=(), params_file=None, out=None,
                        "lockstep_nodes": [fq["nav_filter"]],
                        "ready_nodes": [fq["nav_filter"], fq["recorder"]]},
         "nav_filter": {**params, **common},
-        "recorder": {**common, "output_dir": str(out_dir.resolve()),
+        "recorder": {**common, "output_dir": str(out_dir.resolve()), "startup_timeout_s": 90.0,
                      "lockstep_nodes": [fq["bag_player"], fq["nav_filter"]],
                      "topics": [f"{t}|{ty}" for t, ty in graph.recorded_topics(names, sc).items()]},
     }

@@ -255,7 +255,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     fq = {n: (f"/{s.spacecraft}/{n}" if graph.NODE_SPECS[n].namespaced else f"/{n}")
           for n in names}
     lockstep = [fq[n] for n in names if graph.NODE_SPECS[n].lockstep]
-    expected = graph.expected_subscribers(names, s.spacecraft)
+    expected = graph.expected_subscribers(names, s.spacecraft,
+                                          filter_sensors=s.nodes.nav_filter.sensors)
     expected_list = [f"{t}={c}" for t, c in sorted(expected.items())]
     common = {"seed": s.seed, "spacecraft": s.spacecraft, "frame_id": s.frame_id,
               "expected_subscribers": expected_list, "use_sim_time": True}
@@ -287,6 +288,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                           "duration_s": s.duration_s, "start_time_s": s.start_time_s}
     topics = graph.recorded_topics(names, s.spacecraft)
     params["recorder"] = {**common, **s.nodes.recorder.model_dump(),
+                          # outlast the clock master's start-up wait, so the master reports first
+                          "startup_timeout_s": 90.0,
                           "topics": [f"{k}|{v}" for k, v in topics.items()],
                           "lockstep_nodes": lockstep}
     info = {"scenario": s.name, "seed": s.seed, "duration_s": s.duration_s,

@@ -46,6 +46,7 @@ __all__ = [
     "MCAP_MAGIC", "TruncatedBagWarning", "resolve_bag_path", "read_raw", "topic_counts",
     "read_run", "RunData", "TruthData", "SegmentData", "EstimateData", "UpdateData",
     "LidarData", "NavcamData", "GuidanceData", "ThrustData", "BodyData", "TickData",
+    "run_topics", "decode_run", "DecodedRun",
 ]
 
 
@@ -587,13 +588,37 @@ def _acks(msgs) -> tuple[dict, dict]:
 
 
 # --------------------------------------------------------------------------- main entry point
-def read_run(path, spacecraft: Optional[str] = None) -> RunData:
-    """Read a run directory (``bags/<scenario>-<UTC>/``) or an ``.mcap`` file into :class:`RunData`.
+def run_topics(spacecraft: str) -> dict[str, str]:
+    """Key -> topic name of every topic :func:`read_run` extracts, for namespace ``spacecraft``."""
+    ns = f"/{spacecraft}"
+    return {
+        "truth": f"{ns}/truth/state", "segment": f"{ns}/truth/segment", "estimates": f"{ns}/nav/estimate",
+        "lidar": f"{ns}/lidar/ranges", "navcam": f"{ns}/navcam/observations",
+        "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
+        "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",
+    }
 
-    ``spacecraft``: topic namespace (e.g. ``sc1``); default: the only one in the
-    bag (ValueError if several). Raises FileNotFoundError naming a missing path,
-    ValueError ``not an MCAP file`` for anything else; warns with
-    :class:`TruncatedBagWarning` when a truncated bag was recovered.
+
+@dataclass
+class DecodedRun:
+    """Decoded messages of selected run topics (see :func:`decode_run`)."""
+    path: Path                          # the resolved .mcap file
+    spacecraft: str
+    topics: dict                        # key -> topic name (all keys of run_topics)
+    messages: dict                      # key -> decoded messages in log-time order (requested keys)
+    counts: dict                        # topic -> number of messages in the bag (every topic)
+    truncated: bool = False             # True if recovered from a truncated MCAP
+
+    def get(self, key) -> list:
+        return self.messages.get(key, [])
+
+
+def decode_run(path, spacecraft: Optional[str] = None, keys=None, stacklevel: int = 2) -> DecodedRun:
+    """Decode the messages of the run topics ``keys`` (keys of :func:`run_topics`; None = all).
+
+    Same path resolution, spacecraft choice, errors and TruncatedBagWarning as
+    :func:`read_run` (the warning is attributed ``stacklevel`` frames up). Decoded
+    messages are mcap_ros2 objects with the field names of the gnc_msgs types.
     """
     bag = resolve_bag_path(path)
     with warnings.catch_warnings(record=True) as caught:
@@ -602,7 +627,7 @@ def read_run(path, spacecraft: Optional[str] = None) -> RunData:
     truncated = False
     for w in caught:  # re-emit (recording swallowed them), attributed to our caller
         truncated |= issubclass(w.category, TruncatedBagWarning)
-        warnings.warn(w.message, w.category, stacklevel=2)
+        warnings.warn(w.message, w.category, stacklevel=stacklevel + 1)
 
     counts = dict(sorted(Counter(ch.topic for _s, ch, _m in raw).items()))
     names = _spacecraft_names(counts)
@@ -610,14 +635,9 @@ def read_run(path, spacecraft: Optional[str] = None) -> RunData:
         if len(names) > 1:
             raise ValueError(f"{bag}: several spacecraft {names}; pass spacecraft=")
         spacecraft = names[0] if names else "sc1"
-    ns = f"/{spacecraft}"
-    wanted = {
-        "truth": f"{ns}/truth/state", "segment": f"{ns}/truth/segment", "estimates": f"{ns}/nav/estimate",
-        "lidar": f"{ns}/lidar/ranges", "navcam": f"{ns}/navcam/observations",
-        "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
-        "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",
-    }
-    by_topic = {t: [] for t in wanted.values()}
+    wanted = run_topics(spacecraft)
+    keys = list(wanted) if keys is None else list(keys)
+    by_topic = {wanted[k]: [] for k in keys}
     factory, decoders = DecoderFactory(), {}
     for schema, channel, message in raw:
         if channel.topic not in by_topic:
@@ -629,12 +649,26 @@ def read_run(path, spacecraft: Optional[str] = None) -> RunData:
                 raise ValueError(f"{bag}: cannot decode topic {channel.topic} "
                                  f"(encoding {channel.message_encoding!r}, no ros2msg schema)")
         by_topic[channel.topic].append(dec(message.data))
-    get = lambda key: by_topic[wanted[key]]  # noqa: E731
+    return DecodedRun(path=bag, spacecraft=spacecraft, topics=wanted,
+                      messages={k: by_topic[wanted[k]] for k in keys}, counts=counts,
+                      truncated=truncated)
+
+
+def read_run(path, spacecraft: Optional[str] = None) -> RunData:
+    """Read a run directory (``bags/<scenario>-<UTC>/``) or an ``.mcap`` file into :class:`RunData`.
+
+    ``spacecraft``: topic namespace (e.g. ``sc1``); default: the only one in the
+    bag (ValueError if several). Raises FileNotFoundError naming a missing path,
+    ValueError ``not an MCAP file`` for anything else; warns with
+    :class:`TruncatedBagWarning` when a truncated bag was recovered.
+    """
+    dec = decode_run(path, spacecraft, stacklevel=2)
+    bag, spacecraft, get = dec.path, dec.spacecraft, dec.get
     ack_counts, ack_frames = _acks(get("acks"))
     clock = np.sort(np.array([m.clock.sec + 1e-9 * m.clock.nanosec for m in get("clock")], float))
     return RunData(
         path=bag, spacecraft=spacecraft, truth=_truth(get("truth")), segment=_segment(get("segment")),
         estimates=_estimates(get("estimates")), lidar=_lidar(get("lidar")), navcam=_navcam(get("navcam")),
         guidance=_guidance(get("guidance")), thrust=_thrust(get("thrust")), body=_body(get("body")),
-        ticks=_ticks(get("ticks")), clock_t=clock, counts=counts, ack_counts=ack_counts,
-        ack_last_frame=ack_frames, truncated=truncated, metadata=_load_metadata(bag))
+        ticks=_ticks(get("ticks")), clock_t=clock, counts=dec.counts, ack_counts=ack_counts,
+        ack_last_frame=ack_frames, truncated=dec.truncated, metadata=_load_metadata(bag))

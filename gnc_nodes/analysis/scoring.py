@@ -83,16 +83,24 @@ def align_run(run, tol: float = TIME_TOL_S) -> Aligned:
     states are taken as [x, y, z, vx, vy, vz].
     """
     est, tru = run.estimates, run.truth
-    names = list(est.state_names) or (list(POSITION_NAMES + VELOCITY_NAMES) if est.x.shape[1] == 6 else [])
+    return align_states(est.t, est.x, est.P, est.state_names, tru.t, tru.r, tru.v, tol)
+
+
+def align_states(t_est, x_est, P_est, state_names, t_true, r_true, v_true,
+                 tol: float = TIME_TOL_S) -> Aligned:
+    """:func:`align_run` on arrays: estimates t (N,), x (N, n), P (N, n, n) with state
+    names, truth t (M,), r (M, 3) [m], v (M, 3) [m/s]; exact stamp matches only."""
+    t_est, x_est, P_est = np.asarray(t_est, float), np.asarray(x_est, float), np.asarray(P_est, float)
+    names = list(state_names) or (list(POSITION_NAMES + VELOCITY_NAMES) if x_est.shape[1] == 6 else [])
     truth_cols = {n: c for n, c in zip(POSITION_NAMES + VELOCITY_NAMES, range(6))}
     idx = [i for i, n in enumerate(names) if n in truth_cols]
     keep = [names[i] for i in idx]
-    ie, it = match_times(est.t, tru.t, tol)
-    x_true_all = np.hstack([tru.r, tru.v])
+    ie, it = match_times(t_est, t_true, tol)
+    x_true_all = np.hstack([np.asarray(r_true, float).reshape(-1, 3), np.asarray(v_true, float).reshape(-1, 3)])
     return Aligned(
-        t=est.t[ie], names=keep, x_est=est.x[np.ix_(ie, idx)],
+        t=t_est[ie], names=keep, x_est=x_est[np.ix_(ie, idx)],
         x_true=x_true_all[np.ix_(it, [truth_cols[n] for n in keep])],
-        P=est.P[ie][:, idx][:, :, idx])
+        P=P_est[ie][:, idx][:, :, idx])
 
 
 def time_mask(t, t_from=None, t_to=None) -> np.ndarray:
@@ -302,3 +310,86 @@ def covariance_to_rtn(P3, r, v, **kw) -> np.ndarray:
     """Rotate (N, 3, 3) body-frame covariances into the RTN frame: B P B^T."""
     B = rtn_basis(r, v, **kw)
     return B @ np.asarray(P3, float) @ np.swapaxes(B, 1, 2)
+
+
+RTN_NAMES = ("radial", "along", "cross")
+
+
+@dataclass
+class RtnRmsResult:
+    """RMS estimation error resolved in radial / along-track / cross-track (see rtn_basis)."""
+    n: int
+    position_axis_m: np.ndarray     # (3,) [m] radial, along, cross
+    velocity_axis_m_s: np.ndarray   # (3,) [m/s]
+    reference: str                  # rtn_basis reference used
+
+
+def rms_error_rtn(aligned: Aligned, t_from=None, t_to=None, reference: str = "spin",
+                  spin_axis=(0.0, 0.0, 1.0)) -> RtnRmsResult:
+    """RMS error per RTN axis over t_from..t_to [s], basis from the *true* state of each sample.
+
+    ``reference`` goes to :func:`rtn_basis`. Default ``spin``: for a body-fixed hover the
+    rotating-frame velocity is the small dead-band drift, so r x v points anywhere; the
+    spin reference gives the RTN frame of the inertial hover motion w x r (along-track =
+    "east", cross-track ~ the spin axis projected normal to r). Use ``auto``/``velocity``
+    for orbits or transfers.
+    """
+    w = aligned.window(t_from, t_to)
+    nan3 = np.full(3, np.nan)
+    if not len(w.t):
+        return RtnRmsResult(0, nan3, nan3, reference)
+    ip, iv = w.columns(POSITION_NAMES), w.columns(VELOCITY_NAMES)
+    r, v = w.x_true[:, ip], w.x_true[:, iv]
+    B = rtn_basis(r, v, spin_axis=spin_axis, reference=reference)
+    e = w.error
+    ep = np.einsum("nij,nj->ni", B, e[:, ip])
+    ev = np.einsum("nij,nj->ni", B, e[:, iv])
+    return RtnRmsResult(len(w.t), rms(ep), rms(ev), reference)
+
+
+def estimation_scores(aligned: Aligned, t_from=None, t_to=None, nis=None, alpha: float = 0.05,
+                      rtn_reference: str = "spin") -> dict:
+    """One dict of estimation scores over the window t_from <= t <= t_to [s].
+
+    Keys: ``n_samples``; ``position_rmse_m`` / ``velocity_rmse_m_s`` (3-D RMS,
+    :func:`rms_error`), ``*_axis_*`` per body axis, ``*_rtn_*`` per radial / along /
+    cross axis (:func:`rms_error_rtn`); ``nees_mean``, ``nees_dof``,
+    ``nees_mean_bounds_95`` (single-run time-average chi2 bounds), ``nees_sample_bounds_95``,
+    ``nees_fraction_inside_sample_bounds``, ``nees_consistent`` (mean inside its
+    bounds); ``fraction_inside_3sigma`` (all state axes) and per axis; ``nis``: per
+    sensor :func:`nis_statistics` of the updates ``nis = (sensor, nis, dof, accepted, time)``
+    whose time is inside the window (optional). Bounds at 1 - alpha (95 %).
+    """
+    w = aligned.window(t_from, t_to)
+    r = rms_error(aligned, t_from, t_to)
+    rtn = rms_error_rtn(aligned, t_from, t_to, reference=rtn_reference)
+    ns = nees_statistics(aligned, t_from, t_to, alpha)
+    per_axis, overall = fraction_within(w.error, w.sigma, 3.0) if len(w.t) else (
+        np.full(len(w.names), np.nan), float("nan"))
+    lo, hi = ns["mean_bounds"]
+    out = {
+        "t_from_s": t_from, "t_to_s": t_to, "n_samples": r.n,
+        "position_rmse_m": r.position_m, "velocity_rmse_m_s": r.velocity_m_s,
+        "position_rmse_axis_m": dict(zip(POSITION_NAMES, r.position_axis_m.tolist())),
+        "velocity_rmse_axis_m_s": dict(zip(VELOCITY_NAMES, r.velocity_axis_m_s.tolist())),
+        "position_rmse_rtn_m": dict(zip(RTN_NAMES, rtn.position_axis_m.tolist())),
+        "velocity_rmse_rtn_m_s": dict(zip(RTN_NAMES, rtn.velocity_axis_m_s.tolist())),
+        "rtn_reference": rtn_reference,
+        "nees_mean": ns["mean"], "nees_dof": ns["dof"], "nees_mean_bounds_95": (lo, hi),
+        "nees_sample_bounds_95": ns["sample_bounds"],
+        "nees_fraction_inside_sample_bounds": ns["fraction_inside"],
+        "nees_consistent": bool(lo <= ns["mean"] <= hi) if np.isfinite(ns["mean"]) else None,
+        "fraction_inside_3sigma": overall,
+        "fraction_inside_3sigma_axis": dict(zip(w.names, np.asarray(per_axis).tolist())),
+        "nis": {},
+    }
+    if nis is not None:
+        sensor, values, dof, accepted, times = nis
+        m = time_mask(times, t_from, t_to)
+        stats = nis_statistics(np.asarray(sensor)[m], np.asarray(values)[m], np.asarray(dof)[m],
+                               np.asarray(accepted)[m], alpha)
+        out["nis"] = {s: {"n_updates": v["n_updates"], "n_used": v["n_used"], "mean_nis": v["mean_nis"],
+                          "mean_dof": v["mean_dof"], "mean_bounds_95": v["mean_bounds"],
+                          "fraction_inside_95": v["fraction_inside"], "consistent": v["consistent"]}
+                      for s, v in stats.items()}
+    return out

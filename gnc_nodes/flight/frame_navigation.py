@@ -53,6 +53,28 @@ class NavigatorConfig:
     initial_sigma: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0, 0.01, 0.01, 0.01])
     start_time_s: float = 0.0
 
+    @classmethod
+    def from_parameters(cls, params: dict) -> "NavigatorConfig":
+        """Config from a parameter mapping (extra keys ignored), coercing each value to the
+        field's type (YAML reads '1e-12' as a string); a wrong type raises ValueError."""
+        values = {}
+        for name, default in vars(cls()).items():
+            if name not in params:
+                continue
+            v = params[name]
+            try:
+                if isinstance(default, float):
+                    v = float(v)
+                elif isinstance(default, list):
+                    kind = float if isinstance(default[0], float) else str
+                    v = [kind(x) for x in (v if isinstance(v, (list, tuple)) else [v])]
+                else:
+                    v = type(default)(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name}: expected {type(default).__name__}, got {v!r}") from None
+            values[name] = v
+        return cls(**values)
+
     def validate(self) -> None:
         if self.filter_type not in FILTER_TYPES:
             raise ValueError(f"unknown filter_type {self.filter_type!r}; available: "
@@ -95,11 +117,20 @@ class FrameNavigator:
                       ) -> FrameEstimate:
         """Fuse one frame. ``command``: ThrustCommand for the frame or None (frame 0);
         ``batches``: sensor name -> that sensor's batch message for the frame."""
-        open_loop, burns = command_thrust(command) if command is not None else (np.zeros(3), [])
-        self.ekf.begin_frame(t_start, t_end, open_loop, burns)
+        thrust = command_thrust(command) if command is not None else None
         measurements = []
         for name in self.sensors:
             measurements += measurements_from_batch(SENSOR_KINDS[name], batches[name])
+        return self.process_measurements(frame, t_start, t_end, thrust, measurements)
+
+    def process_measurements(self, frame: int, t_start: float, t_end: float, thrust,
+                             measurements: list[Measurement]) -> FrameEstimate:
+        """:meth:`process_frame` on converted inputs: ``thrust`` = (open-loop acceleration,
+        burns) from :func:`command_thrust` or None (frame 0); ``measurements`` = the frame's
+        batches of the configured sensors through :func:`measurements_from_batch`, in
+        ``sensors`` order. The offline replay converts a bag once and calls this per frame."""
+        open_loop, burns = thrust if thrust is not None else (np.zeros(3), [])
+        self.ekf.begin_frame(t_start, t_end, open_loop, burns)
         results = self.ekf.process_batch(measurements)
         self.ekf.predict_to(t_end)
         return FrameEstimate(frame, t_end, self.ekf.x, self.ekf.P, results)

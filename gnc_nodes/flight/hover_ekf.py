@@ -17,6 +17,7 @@ the dead-band crossing state. This is a standard extended Kalman filter
 
 Units: m, s, rad. Times are simulation seconds.
 """
+import math
 from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
@@ -176,20 +177,24 @@ class HoverEKF:
         return UpdateResult(False, np.nan, dof, reason)
 
     def _update(self, sensor, y, H, r_var, dof):
-        """Gate on NIS then Joseph-form update with innovation y, Jacobian H (dof, 6), R = r_var I."""
+        """Gate on NIS then Joseph-form update with innovation y, Jacobian H (dof, 6), R = r_var I.
+
+        Hot path of the filter (and of offline replay / tuning): small-matrix products use
+        ``ndarray.dot``, which gives the same bits as ``@`` for these shapes (both call
+        BLAS) at less than half the call overhead.
+        """
         P = self._P
         if dof == 1:
-            pht = P @ H
-            s = float(H @ pht) + r_var
+            pht = P.dot(H)
+            s = float(H.dot(pht)) + r_var
             nis = y * y / s
         else:
-            pht = P @ H.T
-            S = H @ pht
+            pht = P.dot(H.T)
+            S = H.dot(pht)
             S[0, 0] += r_var
             S[1, 1] += r_var
             (s00, s01), (s10, s11) = S.tolist()
             det = s00 * s11 - s01 * s10
-            Si = np.array(((s11, -s01), (-s10, s00))) * (1.0 / det)
             y0, y1 = y.tolist()
             nis = (s11 * y0 * y0 - (s01 + s10) * y0 * y1 + s00 * y1 * y1) / det
         self.last_innovation = y
@@ -206,14 +211,16 @@ class HoverEKF:
             # innovation gate and several times the per-call overhead (inv, deepcopy, copies).
             if dof == 1:
                 K = pht * (1.0 / s)
-                IKH = self._I6 - K[:, None] * H
+                Kc = K[:, None]
+                IKH = self._I6 - Kc * H
                 self._x = self._x + K * y
-                P = IKH @ P @ IKH.T + r_var * (K[:, None] * K)
+                P = IKH.dot(P).dot(IKH.T) + r_var * (Kc * K)
             else:
-                K = pht @ Si
-                IKH = self._I6 - K @ H
-                self._x = self._x + K @ y
-                P = IKH @ P @ IKH.T + r_var * (K @ K.T)
+                Si = np.array(((s11, -s01), (-s10, s00))) * (1.0 / det)
+                K = pht.dot(Si)
+                IKH = self._I6 - K.dot(H)
+                self._x = self._x + K.dot(y)
+                P = IKH.dot(P).dot(IKH.T) + r_var * K.dot(K.T)
             P += P.T
             P *= 0.5
             self._P = P
@@ -243,19 +250,23 @@ class HoverEKF:
         if self.shape is None:
             raise ValueError("HoverEKF needs an onboard shape for altimeter updates")
         sigma = self.lidar_sigma if sigma is None else sigma
-        s = np.asarray(boresight if boresight is not None else np.nan, float)
-        if not (np.isfinite(range_m) and np.isfinite(t) and sigma > 0.0 and s.shape == (3,)
-                and np.all(np.isfinite(s))):
+        s = boresight
+        if type(s) is not np.ndarray or s.dtype != np.float64:
+            s = np.asarray(s if s is not None else np.nan, float)
+        # scalar checks with math.isfinite: np.isfinite / np.all cost ~1-3 us each per sample
+        if not (s.shape == (3,) and math.isfinite(range_m) and math.isfinite(t) and sigma > 0.0
+                and all(map(math.isfinite, s.tolist()))):
             return self._reject(ALTIMETER, 1, "invalid")
         if t < self._t:
             return self._reject(ALTIMETER, 1, "stale")
-        self.predict_to(t)
+        if t > self._t:
+            self.predict_to(t)
         h_pred, n, self._face_hint = meas.altimeter_predict(self.shape, self._x[:3], s, self._face_hint)
-        if not np.isfinite(h_pred):
+        if not math.isfinite(h_pred):
             self._face_hint = None
             return self._reject(ALTIMETER, 1, "predicted_miss")
         H = self._H1
-        H[:3] = n * (-1.0 / float(n @ s))
+        H[:3] = n * (-1.0 / float(n.dot(s)))
         return self._update(ALTIMETER, float(range_m) - h_pred, H, sigma * sigma, 1)
 
     def update_optical(self, t, direction, sigma=None) -> UpdateResult:
@@ -266,14 +277,15 @@ class HoverEKF:
         """
         sigma = self.optical_sigma if sigma is None else sigma
         z = np.asarray(direction, float)
-        zn = float(np.sqrt(z @ z)) if z.shape == (3,) else np.nan
-        if not (np.isfinite(zn) and zn > 0.0 and np.isfinite(t) and sigma > 0.0):
+        zn = float(np.sqrt(z.dot(z))) if z.shape == (3,) else np.nan
+        if not (math.isfinite(zn) and zn > 0.0 and math.isfinite(t) and sigma > 0.0):
             return self._reject(OPTICAL, 2, "invalid")
         if t < self._t:
             return self._reject(OPTICAL, 2, "stale")
-        self.predict_to(t)
+        if t > self._t:
+            self.predict_to(t)
         r = self._x[:3]
-        rn = float(np.sqrt(r @ r))
+        rn = float(np.sqrt(r.dot(r)))
         u = r / rn
         y, E = meas.optical_residual(z / zn, u)
         H = self._H2

@@ -71,6 +71,7 @@ class LinearPropagator:
         self.r_ref = None
         self._cache = {}
         self._qcache = {}
+        self._last_dt, self._last = None, None     # last hot-path step: dt -> (Phi, Gamma, Qd, T, Gamma (f0 + T))
 
     def linearize(self, r_ref):
         """Linearise gravity about r_ref [m] (body-fixed); clears the dt caches."""
@@ -79,6 +80,7 @@ class LinearPropagator:
         self.f0 = np.asarray(self.dynamics.forcing(self.r_ref, _ZERO3), float)
         self._cache.clear()
         self._qcache.clear()
+        self._last_dt, self._last = None, None
 
     # ------------------------------------------------------------------ discrete matrices
     def transition(self, dt, cache=True):
@@ -128,18 +130,29 @@ class LinearPropagator:
 
     def propagate_cov(self, x, P, t0, t1, schedule: ThrustSchedule):
         """Mean and covariance from t0 to t1 [s]: P+ = Phi P Phi^T + Qd per constant-thrust piece."""
+        # ndarray.dot: the same bits as @ for these small products, at half the call overhead
         if schedule.next_break(t0) >= t1:                    # hot path: no burn edge inside
             dt = t1 - t0
-            phi, gam = self.transition(dt)
-            P = phi @ P @ phi.T
-            if self.q > 0.0:
-                P += self.process_noise(dt)
-            return phi @ x + gam @ (self.f0 + schedule.acc_at(t0)), P
+            acc = schedule.acc_at(t0)
+            if dt == self._last_dt:                          # e.g. the altimeter's fixed period
+                phi, gam, qd, acc_last, drive = self._last
+                if acc is not acc_last and acc.tolist() != acc_last.tolist():
+                    drive = gam.dot(self.f0 + acc)
+                    self._last = (phi, gam, qd, acc, drive)
+            else:
+                phi, gam = self.transition(dt)
+                qd = self.process_noise(dt) if self.q > 0.0 else None
+                drive = gam.dot(self.f0 + acc)               # Gamma (f0 + T): same bits every step
+                self._last_dt, self._last = dt, (phi, gam, qd, acc, drive)
+            P = phi.dot(P).dot(phi.T)
+            if qd is not None:
+                P += qd
+            return phi.dot(x) + drive, P
         for ta, tb, acc in schedule.segments(t0, t1):
             dt = tb - ta
             phi, gam = self.transition(dt)
-            x = phi @ x + gam @ (self.f0 + acc)
-            P = phi @ P @ phi.T
+            x = phi.dot(x) + gam.dot(self.f0 + acc)
+            P = phi.dot(P).dot(phi.T)
             if self.q > 0.0:
                 P = P + self.process_noise(dt)
         return x, P

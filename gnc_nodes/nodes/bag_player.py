@@ -95,10 +95,12 @@ class BagPlayer(GncNode):
                                                                      required)
         if not self.ticks:
             raise ValueError(f"bag_player: {bag} has no complete frame with {required}")
+        report = f"{bag}: replaying {len(self.ticks)} of {n_ticks} recorded frames"
         if len(self.ticks) < n_ticks:
-            self.get_logger().warning(
-                f"{bag}: replaying {len(self.ticks)} of {n_ticks} recorded frames (the rest lack "
-                f"{', '.join(required)}: truncated or incomplete bag)")
+            self.get_logger().warning(f"{report} (the rest lack one of {', '.join(required)}: "
+                                      "truncated or incomplete bag)")
+        else:
+            self.get_logger().info(report)
         max_frames = self.get_parameter("max_frames").value
         if max_frames > 0:
             self.ticks = self.ticks[:max_frames]

@@ -30,7 +30,7 @@ class NavFilter(LockstepNode):
         for name, default in vars(defaults).items():
             self.declare_parameter(name, default)
             values[name] = self.get_parameter(name).value
-        self.navigator = FrameNavigator(NavigatorConfig(**values), body)
+        self.navigator = FrameNavigator(NavigatorConfig.from_parameters(values), body)
         self.pub = self.counted_publisher(NavEstimate, "nav/estimate")
         for name in self.navigator.sensors:
             msg_type, topic = SENSOR_TOPICS[name]

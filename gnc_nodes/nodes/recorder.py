@@ -102,7 +102,7 @@ class Recorder(GncNode):
                         self.announce_ready()
                         announced = now
                     if now - started_at > self.get_parameter("startup_timeout_s").value:
-                        raise RuntimeError("no tick from truth_sim within the start-up timeout")
+                        raise RuntimeError("no tick from the clock master within the start-up timeout")
                 if self.final_frame is not None:
                     if flush_deadline is None:
                         flush_deadline = now + self.get_parameter("flush_timeout_s").value
