@@ -3,6 +3,7 @@
     gnc run scenarios/<name>.yaml [--set node.param=value ...] [--duration S] [--seed N] [--out DIR]
     gnc validate scenarios/<name>.yaml [--set ...]
     gnc replay <run dir or .mcap> [--filter NAME] [--set nav_filter.param=value ...] [--params FILE] [--out DIR]
+    gnc analyze hover-point --scenario FILE [--position x,y,z] [--json]
     gnc bench [--hours H]
 """
 from __future__ import annotations
@@ -87,7 +88,14 @@ def _print_summary(run_dir: Path, summary: dict) -> None:
     print(f"  full summary: {run_dir / 'summary.json'}")
 
 
+ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point"}
+
+
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if len(argv) >= 2 and argv[0] == "analyze" and argv[1] in ANALYSES:
+        import importlib
+        return importlib.import_module(ANALYSES[argv[1]]).main(argv[2:])
     parser = argparse.ArgumentParser(prog="gnc", description="Small-body GNC emulation on ROS 2")
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", help="run a scenario graph and record it")
@@ -106,6 +114,10 @@ def main(argv=None) -> int:
     p_rep.add_argument("--params", default=None, metavar="FILE", help="nav_filter parameter file")
     p_rep.add_argument("--out", default=None, help="output folder (default bags/replay-<run>-<UTC>)")
     p_rep.add_argument("--quiet", action="store_true", help="no progress line")
+    p_an = sub.add_parser("analyze", help="analyses without a run: " + ", ".join(ANALYSES))
+    p_an.add_argument("analysis", choices=sorted(ANALYSES),
+                      help="hover-point: ZVS type, dead-band dimension, R_r, Pi, P, ideal cost, "
+                           "thrust level at a position (gnc analyze hover-point --help)")
     p_bench = sub.add_parser("bench", help="benchmarks: gravity models and the full graph")
     p_bench.add_argument("--hours", type=float, default=24.0, help="simulated hours of the "
                          "Itokawa hovering graph benchmark")

@@ -24,6 +24,7 @@ from typing import List, NamedTuple, Optional
 
 import numpy as np
 
+from gnc_nodes.flight.deadbands import reflection_burn
 from gnc_nodes.flight.linear_propagation import LinearPropagator
 from gnc_nodes.models import measurements as meas
 from gnc_nodes.models.thrust import Burn, ThrustSchedule
@@ -266,8 +267,9 @@ class HoverGuidance:
                 continue
             if np.isnan(crossing_time):
                 crossing_time = float(t_c)
-            dur = max(2.0 * abs(v_n) / su.thrust_max, self.min_burn_s)         # Eq. 5.45
-            acc = -side * su.thrust_max * su.v3
+            burn = reflection_burn(t_c, x_c[3:], side * su.v3, su.thrust_max,
+                                   self.min_burn_s)                            # Eq. 5.45
+            dur, acc = burn.duration_s, burn.acc
             if t_c + dur > t_end:
                 self._carry = Burn(t_end, t_c + dur - t_end, acc)
                 carried = self._carry.duration_s

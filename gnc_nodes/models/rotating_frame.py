@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["RotatingBodyDynamics", "ZVSSignature"]
+__all__ = ["RotatingBodyDynamics", "ZVSSignature", "DEADBAND_DIMENSION", "required_deadband"]
 
 
 class ZVSSignature(NamedTuple):
@@ -27,6 +27,28 @@ class ZVSSignature(NamedTuple):
     eigenvalues: np.ndarray
     eigenvectors: np.ndarray
     signs: str
+
+
+#: Dead-band dimension each ZVS type needs (Table 4.1 with the design rule of §4.2 / §4.4):
+#: the dead-band must restrict every direction of negative curvature of J.
+DEADBAND_DIMENSION = {"+,+,+": 0, "+,+,-": 1, "+,-,-": 2, "-,-,-": 3}
+
+
+def required_deadband(signature: ZVSSignature):
+    """(dimension, axis) of the minimal dead-band for a ZVS signature (Table 4.1, §4.2).
+
+    "+,+,-" -> (1, ϑ̂3): two planes normal to ϑ̂3 (Eq. 4.9, "hourglass");
+    "+,-,-" -> (2, ϑ̂1): cylinder about ϑ̂1 (Eq. 4.10); "-,-,-" -> (3, None): sphere
+    (Eq. 4.11); "+,+,+" -> (0, None): no motion possible, none needed.
+    On a region border (an eigenvalue "0") the type is undefined: (None, None) — the
+    thesis advises against hovering there (§4.1).
+    """
+    dim = DEADBAND_DIMENSION.get(signature.signs)
+    if dim == 1:
+        return 1, signature.eigenvectors[:, 2].copy()
+    if dim == 2:
+        return 2, signature.eigenvectors[:, 0].copy()
+    return dim, None
 
 
 class RotatingBodyDynamics:
