@@ -3,6 +3,7 @@
     gnc run scenarios/<name>.yaml [--set node.param=value ...] [--duration S] [--seed N] [--out DIR]
     gnc validate scenarios/<name>.yaml [--set ...]
     gnc replay <run dir or .mcap> [--filter NAME] [--set nav_filter.param=value ...] [--params FILE] [--out DIR]
+    gnc tune <run dir or .mcap> --grid param=v1,v2 [--grid ...] [--optimize param=lo:hi] [--out DIR]
     gnc analyze hover-point --scenario FILE [--position x,y,z] [--json]
     gnc bench [--hours H]
 """
@@ -65,9 +66,12 @@ def run_scenario_file(scenario_path, overrides=(), duration_s=None, seed=None, o
         summary.update({"run_ok": result.ok, "interrupted": result.interrupted,
                         "failures": result.failures, "node_cpu_s": result.node_cpu_s})
         summary["plots"] = [str(p) for p in make_plots(run, run_dir, info)]
+    summary["warnings"] = result.warnings
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     for failure in result.failures:
         print(f"gnc run: {failure}", file=sys.stderr)
+    for warning in result.warnings:
+        print(f"gnc run: warning: {warning}", file=sys.stderr)
     return run_dir, summary
 
 
@@ -114,6 +118,23 @@ def main(argv=None) -> int:
     p_rep.add_argument("--params", default=None, metavar="FILE", help="nav_filter parameter file")
     p_rep.add_argument("--out", default=None, help="output folder (default bags/replay-<run>-<UTC>)")
     p_rep.add_argument("--quiet", action="store_true", help="no progress line")
+    p_tune = sub.add_parser("tune", help="tune nav_filter parameters on a recorded run "
+                                         "(offline replay, all cores)")
+    p_tune.add_argument("bag", help="run folder or .mcap file of a gnc run")
+    p_tune.add_argument("--grid", action="append", default=[], metavar="PARAM=V1,V2|LO:HI:N",
+                        help="grid values of a parameter (repeatable: Cartesian product)")
+    p_tune.add_argument("--optimize", action="append", default=[], metavar="PARAM=LO:HI",
+                        help="optimise a parameter in [LO, HI] (log-scaled if HI/LO >= 100)")
+    p_tune.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="nav_filter.PARAM=VALUE", help="fixed override of the base")
+    p_tune.add_argument("--params", default=None, metavar="FILE", help="base parameter file")
+    p_tune.add_argument("--out", default=None, help="output folder (default bags/tune-<run>-<UTC>)")
+    p_tune.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p_tune.add_argument("--max-evals", type=int, default=24, help="optimiser evaluation budget")
+    p_tune.add_argument("--objective", choices=["position_rmse_nees", "position_rmse"],
+                        default="position_rmse_nees",
+                        help="position RMSE, by default penalised when NEES is inconsistent")
+    p_tune.add_argument("--quiet", action="store_true", help="no progress output")
     p_an = sub.add_parser("analyze", help="analyses without a run: " + ", ".join(ANALYSES))
     p_an.add_argument("analysis", choices=sorted(ANALYSES),
                       help="hover-point: ZVS type, dead-band dimension, R_r, Pi, P, ideal cost, "
@@ -133,9 +154,9 @@ def main(argv=None) -> int:
             return 0
         if args.command == "run":
             if args.params:
-                from gnc_nodes.replay_graph import read_params_file
+                from gnc_nodes.replay import load_params_file
                 args.overrides = [f"nav_filter.{k}={json.dumps(v)}"
-                                  for k, v in read_params_file(args.params).items()] + args.overrides
+                                  for k, v in load_params_file(args.params).items()] + args.overrides
             run_dir, summary = run_scenario_file(args.scenario, args.overrides, args.duration,
                                                  args.seed, args.out, progress=not args.quiet)
             _print_summary(run_dir, summary)
@@ -146,6 +167,19 @@ def main(argv=None) -> int:
                                           args.out, progress=not args.quiet)
             _print_summary(run_dir, summary)
             return 0 if summary.get("run_ok") else 1
+        if args.command == "tune":
+            from gnc_nodes.tuning import parse_grid, parse_optimize, print_progress, tune
+            result = tune(args.bag, parse_grid(args.grid), parse_optimize(args.optimize),
+                          workers=args.workers, base_overrides=args.overrides,
+                          params_file=args.params, max_evals=args.max_evals,
+                          objective=args.objective,
+                          progress=None if args.quiet else print_progress())
+            print(result.table())
+            stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+            out = Path(args.out) if args.out else Path("bags") / f"tune-{Path(args.bag).name}-{stamp}"
+            written = result.save(out)
+            print(f"written: {', '.join(str(p) for p in written.values())}")
+            return 0
         if args.command == "bench":
             from gnc_nodes.bench import main as bench_main
             return bench_main(args)

@@ -36,7 +36,8 @@ from gnc_nodes.analysis import scoring
 from gnc_nodes.analysis.bag_reader import (EstimateData, TruthData, _estimates, _truth,
                                            decode_run, resolve_bag_path)
 from gnc_nodes.flight.frame_navigation import (SENSOR_KINDS, STATE_NAMES, FrameNavigator,
-                                               NavigatorConfig, measurements_from_batch)
+                                               NavigatorConfig, coerce_parameter,
+                                               measurements_from_batch)
 from gnc_nodes.models.body import SmallBody, make_body
 from gnc_nodes.models.thrust import command_thrust
 from gnc_nodes.nodes.params import BODY_PARAMETERS  # plain dict; the module imports no rclpy
@@ -161,6 +162,21 @@ def _score_after(run_dir: Optional[Path]) -> tuple[float, str]:
     return DEFAULT_SCORE_AFTER_S, "default"
 
 
+def _metadata_tick_count(bag: Path) -> Optional[int]:
+    """/gnc/tick message count of the rosbag2 metadata.yaml beside ``bag`` (None if unknown)."""
+    meta = bag.parent / "metadata.yaml"
+    if not meta.is_file():
+        return None
+    try:
+        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        for t in info["topics_with_message_count"]:
+            if t["topic_metadata"]["name"] == "/gnc/tick":
+                return int(t["message_count"])
+    except (yaml.YAMLError, KeyError, TypeError, ValueError):
+        return None
+    return None
+
+
 def load_replay_inputs(path, spacecraft: Optional[str] = None, sensors=None) -> ReplayInputs:
     """Decode the replay inputs of a run folder or ``.mcap`` file.
 
@@ -210,16 +226,18 @@ def load_replay_inputs(path, spacecraft: Optional[str] = None, sensors=None) -> 
         have = [name for name, ok in [("tick", min(ticks) in ticks)] +
                 [(sensor_topics[s], min(ticks) in b) for s, b in batches.items()] if ok]
         raise ReplayError(f"{bag}: frame {min(ticks)} has incomplete inputs (present: {have})")
-    if len(frames) < n_ticks:
+    planned = _metadata_tick_count(bag)
+    if len(frames) < n_ticks or dec.truncated or (planned is not None and planned > len(frames)):
         missing = []
         if k in ticks:
             missing = [sensor_topics[s] for s, b in batches.items() if k not in b]
             if k > 0 and k not in commands:
                 missing.append(topics["thrust"])
-        why = f"frame {k} lacks {', '.join(missing)}" if missing else f"no tick for frame {k}"
+        why = f"frame {k} lacks {', '.join(missing)}" if missing else f"no tick for frame {k} in the bag"
+        extra = f"; metadata.yaml lists {planned} ticks" if planned is not None and planned != n_ticks else ""
         warnings.warn(
             f"{bag}: {'truncated bag' if dec.truncated else 'incomplete bag'}: recovered "
-            f"{len(frames)} of {n_ticks} ticked frames with complete inputs ({why}); "
+            f"{len(frames)} of {n_ticks} ticked frames with complete inputs ({why}{extra}); "
             f"replaying frames {frames[0]}..{frames[-1]}", ReplayTruncatedWarning, stacklevel=2)
 
     tk = [ticks[f] for f in frames]
@@ -229,13 +247,16 @@ def load_replay_inputs(path, spacecraft: Optional[str] = None, sensors=None) -> 
     run_dir = run_folder(path)
     after, source = _score_after(run_dir)
     frame_id = truth.frame_id
-    return ReplayInputs(
+    inputs = ReplayInputs(
         path=bag, run_dir=run_dir, spacecraft=dec.spacecraft, frame_id=frame_id,
         frame=np.array(frames, np.int64), t_start=np.array([m.t_start_s for m in tk], float),
         t_end=np.array([m.t_end_s for m in tk], float), thrust=thrust, measurements=meas,
         sensor_topics=sensor_topics, truth=truth, recorded=_estimates(dec.get("estimates")),
         n_ticks=n_ticks, bag_truncated=dec.truncated, score_after_s=after,
         score_after_source=source)
+    if sensors:
+        inputs.require_sensors(sensors)
+    return inputs
 
 
 # --------------------------------------------------------------------------- parameters
@@ -329,38 +350,6 @@ def _parse_value(text: str):
         raise ReplayError(f"cannot parse value {text!r}: {exc}") from None
 
 
-def _coerce(name: str, value, default):
-    """Value of filter parameter ``name`` converted to the type of its default."""
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ReplayError(f"{name}: expected true/false, got {value!r}")
-        return value
-    if isinstance(default, (int, float)):
-        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-            raise ReplayError(f"{name}: expected a number, got {value!r}")
-        try:
-            v = float(value)
-        except ValueError:
-            raise ReplayError(f"{name}: not a number: {value!r}") from None
-        return v if isinstance(default, float) else int(v)
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ReplayError(f"{name}: expected a string, got {value!r}")
-        return value
-    if isinstance(default, list):
-        if isinstance(value, str):
-            value = [value]
-        if not isinstance(value, (list, tuple)):
-            raise ReplayError(f"{name}: expected a list, got {value!r}")
-        if default and isinstance(default[0], (int, float)):
-            try:
-                return [float(v) for v in value]
-            except (TypeError, ValueError):
-                raise ReplayError(f"{name}: expected a list of numbers, got {value!r}") from None
-        return [str(v) for v in value]
-    return value
-
-
 def apply_filter_overrides(config: NavigatorConfig, overrides) -> NavigatorConfig:
     """A new NavigatorConfig with ``overrides`` applied, validated.
 
@@ -384,7 +373,10 @@ def apply_filter_overrides(config: NavigatorConfig, overrides) -> NavigatorConfi
         if name not in FILTER_PARAMETERS:
             raise ReplayError(f"unknown nav_filter parameter {name!r}; valid: "
                               f"{', '.join(FILTER_PARAMETERS)}")
-        values[name] = _coerce(name, value, getattr(defaults, name))
+        try:
+            values[name] = coerce_parameter(name, value, getattr(defaults, name))
+        except ValueError as exc:
+            raise ReplayError(str(exc)) from None
     new = NavigatorConfig(**values)
     try:
         new.validate()

@@ -8,6 +8,7 @@ bag holds the new estimates beside the recorded truth and is scored and plotted 
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from datetime import datetime, timezone
@@ -17,12 +18,9 @@ import yaml
 
 from gnc_nodes import graph
 from gnc_nodes.flight.frame_navigation import NavigatorConfig
-from gnc_nodes.nodes.params import BODY_PARAMETERS
+from gnc_nodes.replay import (NODE_PARAMETERS, ReplayError, apply_filter_overrides,
+                              load_params_file, split_params)
 
-
-
-class ReplayError(ValueError):
-    """A replay request that cannot run; the message names the problem."""
 
 
 def resolve_run(path) -> tuple[Path, Path]:
@@ -41,57 +39,26 @@ def resolve_run(path) -> tuple[Path, Path]:
     return p.parent, p
 
 
-def read_params_file(path) -> dict:
-    """Parameters of nav_filter from a ROS params file ({node: {ros__parameters: {...}}})
-    or a flat {param: value} mapping."""
-    p = Path(path)
-    if not p.is_file():
-        raise ReplayError(f"parameter file not found: {p}")
-    data = yaml.safe_load(p.read_text()) or {}
-    if not isinstance(data, dict):
-        raise ReplayError(f"{p}: expected a mapping of parameters")
-    for key, value in data.items():
-        if isinstance(value, dict) and "ros__parameters" in value:
-            if key.rsplit("/", 1)[-1] == "nav_filter" or len(data) == 1:
-                return dict(value["ros__parameters"])
-    if any(isinstance(v, dict) and "ros__parameters" in v for v in data.values()):
-        raise ReplayError(f"{p}: no nav_filter section")
-    return data
-
-
 def filter_parameters(run_dir: Path, params_file=None, overrides=(), filter_type=None) -> dict:
-    """The replay filter's complete ROS parameters; every problem raises ReplayError."""
+    """The replay filter's complete ROS parameters: recorded, then the file, then --set.
+
+    Every problem (unknown parameter, bad value, missing configuration) raises ReplayError
+    before anything starts.
+    """
     recorded = run_dir / "params" / "nav_filter.yaml"
-    if recorded.is_file():
-        params = read_params_file(recorded)
-    elif params_file is None:
+    if not recorded.is_file() and params_file is None:
         raise ReplayError(f"{run_dir}: no params/nav_filter.yaml beside the bag; pass --params "
                           "with the filter and body parameters")
-    else:
-        params = {}
+    params = load_params_file(recorded) if recorded.is_file() else {}
     if params_file is not None:
-        params.update(read_params_file(params_file))
-    for item in overrides:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise ReplayError(f"--set {item}: expected nav_filter.param=value")
-        key = key.removeprefix("nav_filter.")
-        params[key] = yaml.safe_load(value)
-    if filter_type is not None:
-        params["filter_type"] = filter_type
-    allowed = set(vars(NavigatorConfig())) | set(BODY_PARAMETERS) | {
-        "seed", "spacecraft", "frame_id", "expected_subscribers", "use_sim_time",
-        "startup_timeout_s", "tick_timeout_s"}
-    unknown = sorted(set(params) - allowed)
+        params.update(load_params_file(params_file))
+    filt, body, other = split_params(params)
+    unknown = sorted(set(other) - set(NODE_PARAMETERS))
     if unknown:
-        raise ReplayError(f"unknown nav_filter parameter(s) {unknown}; valid: "
-                          f"{sorted(set(vars(NavigatorConfig())) | set(BODY_PARAMETERS))}")
-    try:
-        config = NavigatorConfig.from_parameters(params)
-        config.validate()
-    except ValueError as exc:
-        raise ReplayError(str(exc)) from None
-    return {**params, **{k: getattr(config, k) for k in vars(config) if k in params}}
+        raise ReplayError(f"unknown nav_filter parameter(s) {unknown}")
+    extra = list(overrides) + ([f"filter_type={filter_type}"] if filter_type else [])
+    config = apply_filter_overrides(apply_filter_overrides(NavigatorConfig(), filt), extra)
+    return {**other, **body, **dataclasses.asdict(config)}
 
 
 def _scenario_info(run_dir: Path) -> dict:

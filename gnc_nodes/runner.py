@@ -24,6 +24,7 @@ import yaml
 from gnc_nodes import graph
 
 DOMAIN_LOCK_DIR = Path(os.environ.get("GNC_DOMAIN_LOCK_DIR", "/tmp"))
+EXIT_GRACE_S = 20.0  # wait for nodes to exit once the recorder has closed a complete bag
 
 
 class DomainLease:
@@ -95,6 +96,7 @@ class GraphResult:
     ok: bool
     interrupted: bool = False
     failures: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
     frames: int = 0
     sim_time_s: float = 0.0
@@ -198,6 +200,7 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
     result = GraphResult(ok=False)
     bar = Progress(duration_s, enabled=progress)
     t_wall0 = time.monotonic()
+    recorder_done_at = None
     try:
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         ctx, node, executor, ticks = _tick_observer(lease.domain_id)
@@ -228,6 +231,18 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
             if not running:
                 result.ok = True
                 break
+            recorder = next((p for p in procs if p.name == "recorder"), None)
+            if recorder is not None and recorder.poll() == 0:
+                # the bag is complete; a node still alive now is stuck in its shutdown
+                # (seen rarely in DDS teardown under heavy load): give it a moment, then stop it
+                if recorder_done_at is None:
+                    recorder_done_at = time.monotonic()
+                elif time.monotonic() - recorder_done_at > EXIT_GRACE_S:
+                    result.ok = True
+                    result.warnings.append(
+                        "did not exit within {:.0f} s after the run (killed): {}".format(
+                            EXIT_GRACE_S, ", ".join(p.fq_name for p in running)))
+                    break
             if wall_timeout_s is not None and time.monotonic() - t_wall0 > wall_timeout_s:
                 result.failures.append(
                     f"wall-clock timeout of {wall_timeout_s:.0f} s; still running: "

@@ -41,6 +41,39 @@ def measurements_from_batch(kind: str, batch) -> list[Measurement]:
             for s in batch.samples]
 
 
+def coerce_parameter(name: str, value, default):
+    """Value of filter parameter ``name`` converted to the type of its default (YAML reads
+    '1e-12' as a string); a value of the wrong kind raises ValueError naming the parameter."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f"{name}: expected true/false, got {value!r}")
+        return value
+    if isinstance(default, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            raise ValueError(f"{name}: expected a number, got {value!r}")
+        try:
+            v = float(value)
+        except ValueError:
+            raise ValueError(f"{name}: not a number: {value!r}") from None
+        return v if isinstance(default, float) else int(v)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ValueError(f"{name}: expected a string, got {value!r}")
+        return value
+    if isinstance(default, list):
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{name}: expected a list, got {value!r}")
+        if default and isinstance(default[0], (int, float)):
+            try:
+                return [float(v) for v in value]
+            except (TypeError, ValueError):
+                raise ValueError(f"{name}: expected a list of numbers, got {value!r}") from None
+        return [str(v) for v in value]
+    return value
+
+
 @dataclass
 class NavigatorConfig:
     """The nav_filter parameters that define the estimator (ROS parameter names)."""
@@ -55,25 +88,11 @@ class NavigatorConfig:
 
     @classmethod
     def from_parameters(cls, params: dict) -> "NavigatorConfig":
-        """Config from a parameter mapping (extra keys ignored), coercing each value to the
-        field's type (YAML reads '1e-12' as a string); a wrong type raises ValueError."""
-        values = {}
-        for name, default in vars(cls()).items():
-            if name not in params:
-                continue
-            v = params[name]
-            try:
-                if isinstance(default, float):
-                    v = float(v)
-                elif isinstance(default, list):
-                    kind = float if isinstance(default[0], float) else str
-                    v = [kind(x) for x in (v if isinstance(v, (list, tuple)) else [v])]
-                else:
-                    v = type(default)(v)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name}: expected {type(default).__name__}, got {v!r}") from None
-            values[name] = v
-        return cls(**values)
+        """Config from a parameter mapping (extra keys ignored), each value coerced to the
+        field's type by :func:`coerce_parameter`."""
+        defaults = cls()
+        return cls(**{name: coerce_parameter(name, params[name], getattr(defaults, name))
+                      for name in vars(defaults) if name in params})
 
     def validate(self) -> None:
         if self.filter_type not in FILTER_TYPES:
