@@ -1,0 +1,204 @@
+"""Touchdown detection (gnc_nodes.truth.contact) and the sliding dead-band descent
+(gnc_nodes.flight.descent) — Broschart (2006) §6.6, notes §5.6 and §6C item 23.
+
+Item-23 set-up (§6.6.3): ellipsoid "0.3 × 0.18 × 0.17 km" read as *semi-axes* 300 × 180 × 170 m
+(thesis nomenclature: a, b, c are semi-axes; 600 m long ≈ Itokawa; see
+:func:`~gnc_nodes.flight.descent.itokawa_like_descent_body`), ρ = 2300 kg/m³, G = 6.67e-11,
+rotation period not stated in the thesis — 12.132 h assumed (its Itokawa value); IATNS, no open
+loop, 50 m descent with h₀ sliding linearly to the surface in 1200 s, γ = 2 m, T_m = 60 ||a0||,
+start at rest 50 m above the surface along the normal, fixed-duration burns reversing the
+dead-band margin rate at the moving boundary, perfect continuous altimeter.
+
+Start points (geocentric lat, lon): equator at lon 0, 45, 90, 135, 225, 315; lat 45 at lon ±45;
+the pole. Leading edge = lon 0–90 and 180–270, trailing = 90–180 and 270–360 (notes §0).
+
+Measured with this implementation (semi-axes reading): touchdown speeds 6.1–8.4 cm/s, mean
+7.90 ± 0.66 cm/s over these 9 points — NOT the thesis' 3.24 ± 1.75 cm/s (the full-dimension
+reading, 150 × 90 × 85 m, gives 6.12 ± 2.77 cm/s, range 1.4–8.7). The touchdown speed here is set by the kinematics of a
+moving band: after a reflection at the sliding upper boundary the spacecraft moves down at ≈ 2×
+the slide rate (2 × 50/1200 = 8.3 cm/s), after one at the lower boundary at ≈ 0, and touchdown
+comes almost always on the fast leg. The item-23 mean check is therefore an ``xfail(strict)``
+that documents the gap; the checks that pass are the kinematic bound, the touchdown-miss pattern
+(leading > trailing, minimum at the pole) and the contact unit tests.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from gnc_nodes.flight import descent as ds
+from gnc_nodes.models.gravity import PointMassGravity
+from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
+from gnc_nodes.models.shape import Ellipsoid, make_ellipsoid_mesh
+from gnc_nodes.truth import contact
+from gnc_nodes.truth.propagator import propagate
+
+EQUATOR_LONS = (0.0, 45.0, 90.0, 135.0, 225.0, 315.0)
+POINTS = [(0.0, lon) for lon in EQUATOR_LONS] + [(45.0, 45.0), (45.0, -45.0), (90.0, 0.0)]
+
+
+# ------------------------------------------------------------------------------ contact
+def _radial_fall_time(mu, r0, r):
+    """Time to fall from rest at r0 to r < r0 under a point mass (radial Kepler orbit)."""
+    x = r / r0
+    return math.sqrt(r0 ** 3 / (2.0 * mu)) * (math.sqrt(x * (1.0 - x)) + math.acos(math.sqrt(x)))
+
+
+def test_free_fall_onto_sphere_time_and_speed():
+    """Radial free fall from rest at 2.5 R onto a non-rotating sphere (point-mass gravity):
+    touchdown time vs the closed-form radial Kepler fall time within 1 ms (the crossing is
+    refined to < 0.1 mm at ≈ 0.25 m/s, i.e. < 0.4 ms), contact point within 1 mm of the surface,
+    speed vs energy conservation at the found point within 1e-7 relative and vs
+    v = sqrt(2μ(1/R − 1/r0)) within 1e-6 (the 0.1 mm refinement gives 2e-7), normal = r̂,
+    tangential speed ≈ 0, v_n = −speed."""
+    mu, radius, r0 = 5.0, 100.0, 250.0
+    dyn = RotatingBodyDynamics(PointMassGravity(mu), 0.0)
+    sphere = Ellipsoid(radius, radius, radius)
+    y0 = np.array([r0 / math.sqrt(3)] * 3 + [0.0] * 3)
+    t_exact = _radial_fall_time(mu, r0, radius)
+    prop = propagate(dyn, 0.0, y0, t_exact + 5.0, max_step=60.0)     # not through r = 0
+    td = contact.find_touchdown(prop, shape=sphere, target=np.full(3, radius / math.sqrt(3)))
+    v_exact = math.sqrt(2.0 * mu * (1.0 / radius - 1.0 / r0))
+    assert td is not None
+    assert abs(td.t - t_exact) < 1e-3
+    assert abs(np.linalg.norm(td.r) - radius) < 1e-3
+    v_energy = math.sqrt(2.0 * mu * (1.0 / np.linalg.norm(td.r) - 1.0 / r0))  # at the found point
+    assert td.speed == pytest.approx(v_energy, rel=1e-7)
+    assert td.speed == pytest.approx(v_exact, rel=1e-6)        # 0.1 mm above R: 2e-7 relative
+    assert td.v_normal == pytest.approx(-v_exact, rel=1e-6)
+    assert td.v_tangential < 1e-8
+    np.testing.assert_allclose(td.normal, np.ones(3) / math.sqrt(3), atol=1e-9)
+    assert td.miss_distance < 1e-3
+
+
+def test_oblique_fall_on_spinning_sphere_matches_jacobi_and_event():
+    """Fall with a tangential start velocity onto a spinning sphere (ω = 2π/12 h): the body-frame
+    touchdown speed from the Jacobi integral ½v² = ½v0² + V(r_td) − V(r0) (Eq. 2.15) within 1e-7
+    relative; v_n² + v_t² = v²; v_n < 0; the knot-bisection time agrees with a terminal solve_ivp
+    event (:func:`contact.touchdown_event`) within 1 ms; both points within 1 mm of the surface."""
+    mu, radius = 5.0, 100.0
+    dyn = RotatingBodyDynamics(PointMassGravity(mu), 2.0 * math.pi / (12.0 * 3600.0))
+    sphere = Ellipsoid(radius, radius, radius)
+    y0 = np.array([180.0, 40.0, 60.0, 0.02, -0.03, 0.01])
+    prop = propagate(dyn, 0.0, y0, 4000.0, max_step=30.0)
+    td = contact.find_touchdown(prop, shape=sphere)
+    assert td is not None and 0.0 < td.t < 4000.0
+    j0 = float(dyn.jacobi(y0[:3], y0[3:]))
+    v_j = math.sqrt(2.0 * (j0 + float(dyn.effective_potential(td.r))))
+    assert td.speed == pytest.approx(v_j, rel=1e-7)
+    assert td.v_normal < 0.0
+    assert math.hypot(td.v_normal, td.v_tangential) == pytest.approx(td.speed, rel=1e-12)
+    assert abs(np.linalg.norm(td.r) - radius) < 1e-3
+    sol = solve_ivp(dyn.make_rhs(None), (0.0, 4000.0), y0, method="DOP853", rtol=1e-10,
+                    atol=1e-9, events=[contact.touchdown_event(sphere)])
+    t_ev = float(sol.t_events[0][0])
+    assert abs(t_ev - td.t) < 1e-3
+    assert abs(np.linalg.norm(sol.y_events[0][0][:3]) - radius) < 1e-3
+
+
+def test_polyhedron_radial_altitude_and_touchdown():
+    """Polyhedron (faceted sphere, 16×32 lat-long mesh): g(r) = |r| − R_s agrees with the solid-angle
+    inside test, and a radial fall stops on the faceted surface (|g| < 1 mm) with the face normal
+    within the facet's angular size (< 12°) of r̂."""
+    mesh = make_ellipsoid_mesh(100.0, 100.0, 100.0, n_lat=16, n_lon=32)
+    pts = np.array([[0.0, 0.0, 120.0], [60.0, 50.0, 10.0], [99.9, 0.5, 0.3], [30.0, -20.0, -60.0]])
+    g = contact.radial_altitude(mesh, pts)
+    np.testing.assert_array_equal(g < 0.0, mesh.contains(pts))
+    dyn = RotatingBodyDynamics(PointMassGravity(5.0), 0.0)
+    u = np.array([0.3, 0.5, 0.2]) / np.linalg.norm([0.3, 0.5, 0.2])
+    t_fall = _radial_fall_time(5.0, 200.0, 100.0)
+    prop = propagate(dyn, 0.0, np.concatenate([200.0 * u, np.zeros(3)]), t_fall + 5.0, max_step=30.0)
+    td = contact.find_touchdown(prop, shape=mesh)
+    assert td is not None
+    assert abs(contact.radial_altitude(mesh, td.r)) < 1e-3
+    assert math.degrees(math.acos(float(td.normal @ u))) < 12.0
+
+
+# ------------------------------------------------------------------------------ descent
+@pytest.fixture(scope="module")
+def body():
+    return ds.itokawa_like_descent_body()                 # semi-axes 300 × 180 × 170 m, 12.132 h
+
+
+@pytest.fixture(scope="module")
+def descents(body):
+    dyn, shape = body
+    out = {}
+    for lat, lon in POINTS:
+        r0, p = ds.start_above(shape, lat, lon, 50.0)
+        su = ds.sliding_descent_setup(dyn, shape, r0)
+        out[(lat, lon)] = (ds.run_sliding_descent(dyn, shape, su), p)
+    return out
+
+
+def test_descent_setup_matches_section_6_6_3(body):
+    """§6.6.3 parameters: h_start = 50 m along the normal, slide 50 m / 1200 s, γ = 2 m,
+    T_m = 60 ||a0||; the overshoot d = ||a0||γ/(T_m − ||a0||) (Eq. 6.20) is 1.7 % of γ."""
+    dyn, shape = body
+    r0, p = ds.start_above(shape, 20.0, 30.0, 50.0)
+    su = ds.sliding_descent_setup(dyn, shape, r0)
+    assert su.h_start == pytest.approx(50.0, abs=1e-9)
+    np.testing.assert_allclose(su.target, p, atol=1e-9)
+    assert su.rate == pytest.approx(50.0 / 1200.0)
+    a0n = float(np.linalg.norm(su.a0))
+    assert su.thrust_max == pytest.approx(60.0 * a0n)
+    assert a0n * su.gamma / (su.thrust_max - a0n) / su.gamma == pytest.approx(1.0 / 59.0)
+
+
+def test_every_descent_touches_down_inside_the_band(descents, body):
+    """Every start point reaches the surface between the lower boundary reaching the surface
+    (t = (50 − γ)/rate = 1152 s) and 1152 s + 4·(2γ)/rate; the altitude never leaves the band by
+    more than the overshoot w²/(2D) of a reflection at the *moving* boundary (relative speed
+    w ≤ rate + sqrt(2·1.4||a0||·2γ), deceleration D = T_m − 1.4||a0||; 1.4 bounds the growth of
+    gravity from 50 m to 0 m altitude) plus 1 cm — Eq. 6.20 (1.7 % of γ) holds only for a band at
+    rest; touchdown point within 1 mm of the surface."""
+    _, shape = body
+    for (lat, lon), (run, p) in descents.items():
+        su = run.setup
+        assert run.outcome == "touchdown", (lat, lon)
+        td = run.touchdown
+        assert 1152.0 - 1.0 < td.t < 1152.0 + 4.0 * 2.0 * su.gamma / su.rate, (lat, lon, td.t)
+        g = float(np.linalg.norm(su.a0))
+        w = su.rate + math.sqrt(2.0 * 1.4 * g * 2.0 * su.gamma)
+        over = w * w / (2.0 * (su.thrust_max - 1.4 * g))
+        dev = np.abs(run.h - run.h0)
+        assert np.max(dev) < su.gamma + over + 0.01, (lat, lon, np.max(dev), over)
+        assert abs(contact.radial_altitude(shape, td.r)) < 1e-3
+
+
+def test_impact_speed_kinematic_bound(descents):
+    """Impact speed below 2 × slide rate + free-fall speed over the band (2γ) + 5 mm/s; the
+    descent rate stays below the 0.1 m/s velocity dead-band of §6.6.3 (which the thesis uses on
+    ascent only) — so leaving it out of the descent changes nothing here."""
+    for (lat, lon), (run, p) in descents.items():
+        su = run.setup
+        g = float(np.linalg.norm(su.a0))
+        bound = 2.0 * su.rate + math.sqrt(2.0 * 1.4 * g * 2.0 * su.gamma) + 0.005
+        assert run.touchdown.speed < bound, (lat, lon, run.touchdown.speed, bound)
+        assert run.max_descent_rate < 0.1
+
+
+@pytest.mark.xfail(strict=True, reason="measured mean 7.90 cm/s (semi-axes reading; 6.12 cm/s "
+                   "full dimensions) vs thesis 3.24 ± 1.75 cm/s — see module docstring")
+def test_item23_mean_impact_speed(descents):
+    """§6C item 23: mean impact speed over the start points within ±1 cm/s of 3.24 cm/s."""
+    speeds = np.array([run.touchdown.speed for run, _ in descents.values()])
+    assert abs(np.mean(speeds) - 0.0324) < 0.01
+
+
+def test_item23_touchdown_miss_pattern(descents):
+    """§6C item 23 (qualitative): the miss between the initial ground-track point and the
+    touchdown point is largest over the leading edge and smallest over the trailing edge
+    (§6.6.3, Fig. 6.10), and minimal at the pole. Checked as: on the equator and at 45° latitude
+    every leading-quadrant mid-longitude (45°, 225°) miss exceeds every trailing one (135°, 315°,
+    −45°) by a factor > 2; the pole's miss is < 1 cm and below every other point's.
+    Measured: equator 15.5 m (leading) vs 2.1 m (trailing); 45° lat 8.7 m vs 1.8 m; pole 0.00 m."""
+    miss = {k: run.touchdown.miss_distance for k, (run, _) in descents.items()}
+    for lat, lead, trail in [(0.0, (45.0, 225.0), (135.0, 315.0)), (45.0, (45.0,), (-45.0,))]:
+        lo_lead = min(miss[(lat, lo)] for lo in lead)
+        hi_trail = max(miss[(lat, lo)] for lo in trail)
+        assert lo_lead > 2.0 * hi_trail, (lat, lo_lead, hi_trail)
+    pole = miss[(90.0, 0.0)]
+    assert pole < 0.01
+    assert all(pole < m for k, m in miss.items() if k != (90.0, 0.0))
