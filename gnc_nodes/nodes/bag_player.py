@@ -10,19 +10,17 @@ processes the recording deterministically. See docs/nodes.md.
 """
 from __future__ import annotations
 
-import time
 from collections import defaultdict
 from pathlib import Path
 
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
-from gnc_msgs.msg import (Ack, AltimeterRangeArray, OpticalObservationArray, SpacecraftState,
+from gnc_msgs.msg import (AltimeterRangeArray, OpticalObservationArray, SpacecraftState,
                           ThrustCommand, Tick)
 from gnc_nodes import graph
 from gnc_nodes.analysis.bag_reader import read_raw
-from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, GncNode, run_node
+from gnc_nodes.nodes.lockstep import ClockMaster, run_node
 
 PLAYED = {  # topic template -> message type
     "/{sc}/lidar/ranges": AltimeterRangeArray,
@@ -75,21 +73,15 @@ def load_frames(bag: Path, spacecraft: str, needed: list[str]):
     return played, {k: list(v.items()) for k, v in by_frame.items()}, frame_clock, len(ticks)
 
 
-class BagPlayer(GncNode):
+class BagPlayer(ClockMaster):
     def __init__(self):
         super().__init__("bag_player")
         self.declare_parameter("bag", "")
-        self.declare_parameter("lockstep_nodes", [""])
-        self.declare_parameter("ready_nodes", [""])
-        self.declare_parameter("ack_timeout_s", 60.0)
         self.declare_parameter("max_frames", -1)
         self.declare_parameter("required_topics", [""])  # e.g. the sensors the filter waits for
         bag = Path(self.get_parameter("bag").value)
         if not bag.is_file():
             raise FileNotFoundError(f"bag_player: bag not found: {bag}")
-        self.lockstep_nodes = [n for n in self.get_parameter("lockstep_nodes").value if n]
-        self.ready_nodes = [n for n in self.get_parameter("ready_nodes").value if n]
-        self.ack_timeout_s = self.get_parameter("ack_timeout_s").value
         required = [t for t in self.get_parameter("required_topics").value if t]
         self.ticks, self.payloads, self.clocks, n_ticks = load_frames(bag, self.spacecraft,
                                                                      required)
@@ -108,32 +100,9 @@ class BagPlayer(GncNode):
                      for t, m in PLAYED.items()}
         self.pub_clock = self.counted_publisher(Clock, graph.CLOCK_TOPIC)
         self.pub_tick = self.counted_publisher(Tick, graph.TICK_TOPIC)
-        self.pub_ack = self.counted_publisher(Ack, graph.ACK_TOPIC)
-        self.acks: dict[int, set[str]] = defaultdict(set)
-        self.ready: set[str] = set()
-        self.create_subscription(Ack, graph.ACK_TOPIC,
-                                 lambda a: self.acks[a.frame].add(a.node), LOCKSTEP_QOS)
-        self.create_subscription(Ack, graph.READY_TOPIC, self._on_ready, LOCKSTEP_QOS)
-
-    def _on_ready(self, ack: Ack) -> None:
-        if ack.frame < 0:
-            self.ready.add(ack.node)
-
-    def _spin_until(self, executor, condition, what, timeout_s: float) -> None:
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() > deadline:
-                raise RuntimeError(what())
 
     def run(self) -> None:
-        executor = SingleThreadedExecutor(context=self.context)
-        executor.add_node(self)
-        self._spin_until(executor,
-                         lambda: self.ready.issuperset(self.ready_nodes) and self.publishers_matched(),
-                         lambda: (f"start-up: waiting for {sorted(set(self.ready_nodes) - self.ready)}; "
-                                  f"unmatched publishers: {self.unmatched_report()}"),
-                         self.get_parameter("startup_timeout_s").value)
+        self.wait_until_ready()
         last = len(self.ticks) - 1
         for i, recorded in enumerate(self.ticks):
             k = recorded.frame
@@ -144,15 +113,8 @@ class BagPlayer(GncNode):
             tick = Tick(frame=k, t_start_s=recorded.t_start_s, t_end_s=recorded.t_end_s,
                         final=(i == last))
             self.pub_tick.publish(tick)
-            self.pub_ack.publish(self.make_ack(k))
-            self._spin_until(executor, lambda: self.acks[k].issuperset(self.lockstep_nodes),
-                             lambda: (f"frame {k}: no acknowledgement within "
-                                      f"{self.ack_timeout_s:.0f} s from "
-                                      f"{sorted(set(self.lockstep_nodes) - self.acks[k])}"),
-                             self.ack_timeout_s)
-            self.acks.pop(k, None)
-        for _ in range(5):
-            executor.spin_once(timeout_sec=0.01)
+            self.acknowledge_and_wait(k)
+        self.drain()
 
 
 def main(args=None):

@@ -118,6 +118,83 @@ class GncNode(Node):
         self._ready_pub.publish(self.make_ack(-1, "ready"))
 
 
+class ClockMaster(GncNode):
+    """The master's side of the protocol (truth_sim, bag_player): waits for every node's ready
+    announcement before frame 0 and for every lockstep node's acknowledgement of each frame,
+    and names the nodes it is waiting for, with what they report they lack, on a timeout."""
+
+    def __init__(self, name: str):
+        super().__init__(name)
+        self.declare_parameter("lockstep_nodes", [""])
+        self.declare_parameter("ready_nodes", [""])
+        self.declare_parameter("ack_timeout_s", 60.0)
+        self.lockstep_nodes = [n for n in self.get_parameter("lockstep_nodes").value
+                               if n and n != self.get_fully_qualified_name()]
+        self.ready_nodes = [n for n in self.get_parameter("ready_nodes").value if n]
+        self.ack_timeout_s = self.get_parameter("ack_timeout_s").value
+        self.acks: dict[int, set[str]] = defaultdict(set)
+        self.ready: set[str] = set()
+        self.node_status: dict[str, str] = {}
+        self.pub_ack = self.counted_publisher(Ack, graph.ACK_TOPIC)
+        self.create_subscription(Ack, graph.ACK_TOPIC, lambda a: self.acks[a.frame].add(a.node),
+                                 LOCKSTEP_QOS)
+        self.create_subscription(Ack, graph.READY_TOPIC, self._on_ready, LOCKSTEP_QOS)
+        self._spinner = None
+
+    def _on_ready(self, ack: Ack) -> None:
+        """Start-up announcements (frame -1) and the status reports of waiting nodes."""
+        if ack.frame < 0:
+            self.ready.add(ack.node)
+        else:
+            self.node_status[ack.node] = f"frame {ack.frame}: {ack.status}"
+
+    @property
+    def spinner(self) -> SingleThreadedExecutor:
+        """This node's own executor (rclpy's Node.executor is the one it was added to)."""
+        if self._spinner is None:
+            self._spinner = SingleThreadedExecutor(context=self.context)
+            self._spinner.add_node(self)
+        return self._spinner
+
+    def spin_until(self, condition, what, timeout_s: float) -> None:
+        """Spin until condition() holds; RuntimeError(what()) after timeout_s of wall time."""
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            self.spinner.spin_once(timeout_sec=0.05)
+            if time.monotonic() > deadline:
+                raise RuntimeError(what())
+
+    def wait_until_ready(self) -> None:
+        self.spin_until(
+            lambda: self.ready.issuperset(self.ready_nodes) and self.publishers_matched(),
+            lambda: ("start-up: no ready announcement from "
+                     f"{sorted(set(self.ready_nodes) - self.ready) or 'nobody missing'}; "
+                     f"unmatched publishers: {self.unmatched_report()}"),
+            self.get_parameter("startup_timeout_s").value)
+
+    def acknowledge_and_wait(self, frame: int, also=None, also_missing: str = "") -> None:
+        """Acknowledge ``frame`` (with this node's counts) and wait for every lockstep node's
+        acknowledgement, and for ``also()`` if given (e.g. the next frame's command)."""
+        self.pub_ack.publish(self.make_ack(frame))
+
+        def report():
+            missing = sorted(set(self.lockstep_nodes) - self.acks[frame])
+            text = ", ".join(f"{n} ({self.node_status.get(n, 'silent: stopped or hung')})"
+                             for n in missing) or "-"
+            extra = f"; {also_missing}" if also is not None and not also() else ""
+            return (f"frame {frame}: no acknowledgement within {self.ack_timeout_s:.0f} s "
+                    f"from {text}{extra}")
+
+        self.spin_until(lambda: self.acks[frame].issuperset(self.lockstep_nodes)
+                        and (also is None or also()), report, self.ack_timeout_s)
+        self.acks.pop(frame, None)
+
+    def drain(self) -> None:
+        """Let the last messages leave before the process exits."""
+        for _ in range(5):
+            self.spinner.spin_once(timeout_sec=0.01)
+
+
 class LockstepNode(GncNode):
     """A node that does its work once per frame when all of the frame's inputs are present.
 

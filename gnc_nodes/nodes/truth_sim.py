@@ -8,24 +8,22 @@ frame end (with Jacobi constant and ΔV), the body state and /clock. See docs/no
 """
 from __future__ import annotations
 
-import time
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 
-from gnc_msgs.msg import Ack, BodyState, SpacecraftState, ThrustCommand, Tick, TrajectorySegment
+from gnc_msgs.msg import BodyState, SpacecraftState, ThrustCommand, Tick, TrajectorySegment
 from gnc_nodes import graph
 from gnc_nodes.models.body import radial_altitude
 from gnc_nodes.models.thrust import ThrustSchedule, command_thrust
-from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, GncNode, run_node, stamp_from_seconds
+from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, ClockMaster, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
 from gnc_nodes.truth.propagator import propagate
 from gnc_nodes.truth.thrusters import ExecutionErrors, execute
 
 
-class TruthSim(GncNode):
+class TruthSim(ClockMaster):
     def __init__(self):
         super().__init__("truth_sim")
         self.body = declare_body(self)
@@ -34,9 +32,6 @@ class TruthSim(GncNode):
         self.duration_s = p("duration_s", 86400.0)
         self.frame_length_s = p("frame_length_s", 60.0)
         self.t0 = p("start_time_s", 0.0)
-        self.lockstep_nodes = [n for n in p("lockstep_nodes", [""]) if n]
-        self.ready_nodes = [n for n in p("ready_nodes", [""]) if n]
-        self.ack_timeout_s = p("ack_timeout_s", 60.0)
         self.rtol = p("integrator.rtol", 1e-10)
         self.atol = p("integrator.atol", 1e-9)
         self.escape_radius_m = p("escape_radius_m", 20000.0)
@@ -59,30 +54,9 @@ class TruthSim(GncNode):
         self.pub_body = self.counted_publisher(BodyState, "/truth/body")
         self.pub_state = self.counted_publisher(SpacecraftState, f"/{sc}/truth/state")
         self.pub_segment = self.counted_publisher(TrajectorySegment, f"/{sc}/truth/segment")
-        self.pub_ack = self.counted_publisher(Ack, graph.ACK_TOPIC)
-        self.acks: dict[int, set[str]] = {}
-        self.ready: set[str] = set()
         self.commands: dict[int, ThrustCommand] = {}
-        self.create_subscription(Ack, graph.ACK_TOPIC, self._on_ack, LOCKSTEP_QOS)
-        self.node_status: dict[str, str] = {}
-        self.create_subscription(Ack, graph.READY_TOPIC, self._on_ready, LOCKSTEP_QOS)
         self.create_subscription(ThrustCommand, f"/{sc}/guidance/thrust_command",
                                  lambda m: self.commands.__setitem__(m.frame, m), LOCKSTEP_QOS)
-
-    def _on_ack(self, ack: Ack) -> None:
-        self.acks.setdefault(ack.frame, set()).add(ack.node)
-
-    def _on_ready(self, ack: Ack) -> None:
-        """Start-up announcements (frame -1) and the status reports of waiting nodes."""
-        if ack.frame < 0:
-            self.ready.add(ack.node)
-        else:
-            self.node_status[ack.node] = f"frame {ack.frame}: {ack.status}"
-
-    def _missing_report(self, frame: int, waiting: list[str]) -> str:
-        missing = sorted(set(waiting) - self.acks.get(frame, set()))
-        return ", ".join(
-            f"{n} ({self.node_status.get(n, 'silent: stopped or hung')})" for n in missing) or "-"
 
     # --- frame work -------------------------------------------------------------------
     def _integrate_frame(self, t_end: float, command: ThrustCommand | None):
@@ -147,27 +121,10 @@ class TruthSim(GncNode):
         tick = Tick()
         tick.frame, tick.t_start_s, tick.t_end_s, tick.final = frame, t_start, t_end, final
         self.pub_tick.publish(tick)
-        self.pub_ack.publish(self.make_ack(frame))
 
     # --- main loop ----------------------------------------------------------------------
-    def _spin_until(self, executor, condition, what: str, timeout_s: float) -> None:
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() > deadline:
-                raise RuntimeError(what())
-
     def run(self) -> None:
-        executor = SingleThreadedExecutor(context=self.context)
-        executor.add_node(self)
-        startup = self.get_parameter("startup_timeout_s").value
-        self._spin_until(
-            executor,
-            lambda: self.ready.issuperset(self.ready_nodes) and self.publishers_matched(),
-            lambda: ("start-up: no ready announcement from "
-                     f"{sorted(set(self.ready_nodes) - self.ready) or 'nobody missing'}; "
-                     f"unmatched publishers: {self.unmatched_report()}"),
-            startup)
+        self.wait_until_ready()
         t_final = self.t0 + self.duration_s
         frame = 0
         knots = (np.array([self.t]), self.y[None, :3], self.y[None, 3:],
@@ -177,17 +134,9 @@ class TruthSim(GncNode):
         t_start = self.t
         while True:
             self._publish_frame(frame, t_start, knots, final)
-            waiting = [n for n in self.lockstep_nodes if n != self.get_fully_qualified_name()]
-            self._spin_until(
-                executor,
-                lambda: (self.acks.get(frame, set()).issuperset(waiting)
-                         and (final or frame + 1 in self.commands)),
-                lambda: (f"frame {frame}: no acknowledgement within {self.ack_timeout_s:.0f} s from "
-                         f"{self._missing_report(frame, waiting)}"
-                         + ("" if final or frame + 1 in self.commands
-                            else "; no thrust command for the next frame from guidance")),
-                self.ack_timeout_s)
-            self.acks.pop(frame, None)
+            self.acknowledge_and_wait(
+                frame, None if final else (lambda: frame + 1 in self.commands),
+                "no thrust command for the next frame from guidance")
             if final:
                 break
             frame += 1
@@ -204,8 +153,7 @@ class TruthSim(GncNode):
                 self.get_logger().warning(f"escape (|r| > {self.escape_radius_m:.0f} m) at "
                                           f"t = {self.t:.1f} s: ending the run")
             final = self.t >= t_final - 1e-9 or self.impact or escaped
-        for _ in range(5):
-            executor.spin_once(timeout_sec=0.01)
+        self.drain()
 
 
 def main(args=None):
