@@ -39,7 +39,7 @@ from gnc_nodes.models.gravity import EllipsoidGravity
 from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
 from gnc_nodes.models.shape import Ellipsoid
 from gnc_nodes.models.thrust import Burn
-from gnc_nodes.truth.propagator import propagate
+from gnc_nodes.truth.propagator import coast_to_first_event, propagate
 
 __all__ = [
     "HoverRun", "simulate_deadband", "simulate_sampled_altitude_deadband",
@@ -182,21 +182,14 @@ def simulate_deadband(dynamics, y0, t_end_s, open_loop_acc, deadband, thrust_max
     k = still_leaving(y)
     while t < t_end_s:
         if k is None:
-            sol = solve_ivp(coast_rhs, (t, t_end_s), y, method="DOP853", rtol=rtol, atol=atol,
-                            max_step=max_step, events=exits + [g for _, g in guards])
-            if sol.status == -1:
-                raise RuntimeError(f"coast integration failed at t={t}: {sol.message}")
-            hit = [i for i, te in enumerate(sol.t_events) if len(te)]
-            if not hit:
-                ts.append(sol.t[1:])
-                ys.append(sol.y.T[1:])
+            arc_t, arc_y, k = coast_to_first_event(coast_rhs, t, y, t_end_s,
+                                                   exits + [g for _, g in guards], rtol, atol,
+                                                   max_step)
+            ts.append(arc_t)
+            ys.append(arc_y)
+            if k is None:
                 break
-            k = min(hit, key=lambda i: sol.t_events[i][0])
-            t_c, y_c = float(sol.t_events[k][0]), sol.y_events[k][0].copy()
-            keep = sol.t < t_c
-            ts.append(np.append(sol.t[keep][1:], t_c))
-            ys.append(np.vstack([sol.y.T[keep][1:], y_c]))
-            t, y = t_c, y_c
+            t, y = float(arc_t[-1]), arc_y[-1].copy()
             if k >= len(exits):
                 outcome = guards[k - len(exits)][0]
                 break

@@ -40,7 +40,6 @@ import math
 from typing import List, NamedTuple, Optional
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from gnc_nodes.flight.deadbands import reflection_burn
 from gnc_nodes.flight.hover_laws import normal_boresight
@@ -49,7 +48,7 @@ from gnc_nodes.models.shape import Ellipsoid
 from gnc_nodes.models.thrust import Burn
 from gnc_nodes.truth.contact import (Touchdown, find_touchdown, surface_normal_at,
                                      touchdown_event, touchdown_from_state)
-from gnc_nodes.truth.propagator import propagate
+from gnc_nodes.truth.propagator import coast_to_first_event, propagate
 
 __all__ = ["SlidingDescentSetup", "DescentRun", "surface_point", "start_above",
            "sliding_descent_setup", "run_sliding_descent", "itokawa_like_descent_body",
@@ -242,22 +241,15 @@ def run_sliding_descent(dynamics, shape, setup: SlidingDescentSetup, *, v0=None,
     pending = None                            # limit index needing a burn now
     while t < t_max_s and len(ev_t) < max_events:
         if pending is None:
-            sol = solve_ivp(coast_rhs, (t, t_max_s), y, method="DOP853", rtol=rtol, atol=atol,
-                            max_step=max_step, events=[ev_upper, ev_lower, ev_td])
-            if sol.status == -1:
-                raise RuntimeError(f"coast integration failed at t={t}: {sol.message}")
-            hit = [i for i, te in enumerate(sol.t_events) if len(te)]
-            if not hit:
-                ts.append(sol.t[1:])
-                ys.append(sol.y.T[1:])
-                t, y = float(sol.t[-1]), sol.y[:, -1].copy()
+            arc_t, arc_y, i = coast_to_first_event(coast_rhs, t, y, t_max_s,
+                                                   [ev_upper, ev_lower, ev_td], rtol, atol,
+                                                   max_step)
+            ts.append(arc_t)
+            ys.append(arc_y)
+            if len(arc_t):
+                t, y = float(arc_t[-1]), arc_y[-1].copy()
+            if i is None:
                 break
-            i = min(hit, key=lambda j: sol.t_events[j][0])
-            t_c, y_c = float(sol.t_events[i][0]), sol.y_events[i][0].copy()
-            keep = sol.t < t_c
-            ts.append(np.append(sol.t[keep][1:], t_c))
-            ys.append(np.vstack([sol.y.T[keep][1:], y_c]))
-            t, y = t_c, y_c
             if i == 2:
                 outcome = "touchdown"
                 td = touchdown_from_state(t, y[:3], y[3:], shape, setup.target)

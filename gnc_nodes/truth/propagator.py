@@ -83,3 +83,24 @@ def jacobi_at_end(dynamics, result, schedule=None):
     t_prev = t[t < t[-1]][-1] if np.any(t < t[-1]) else t[-1]
     thrust = schedule.segments(t_prev, t[-1])[-1][2] if t_prev < t[-1] else schedule.open_loop_acc
     return float(dynamics.jacobi(result.y1[:3], result.y1[3:], thrust))
+
+
+def coast_to_first_event(rhs, t0, y0, t1, events, rtol=1e-10, atol=1e-9, max_step=np.inf):
+    """Integrate a coast arc (DOP853) from (t0, y0) until the first of ``events`` fires or t1.
+
+    ``events``: solve_ivp event functions g(t, y) (direction/terminal as the caller sets).
+    Returns (t (K,), y (K, 6), index of the event or None); the arc excludes t0 and ends
+    exactly at the event time (or at t1). Shared by the closed-loop dead-band experiments
+    and the sliding descent, whose burns start at detected boundary crossings.
+    """
+    sol = solve_ivp(rhs, (t0, t1), y0, method="DOP853", rtol=rtol, atol=atol,
+                    max_step=max_step, events=events)
+    if sol.status == -1:
+        raise RuntimeError(f"coast integration failed at t={t0}: {sol.message}")
+    hit = [i for i, te in enumerate(sol.t_events) if len(te)]
+    if not hit:
+        return sol.t[1:], sol.y.T[1:], None
+    k = min(hit, key=lambda i: sol.t_events[i][0])
+    t_c, y_c = float(sol.t_events[k][0]), sol.y_events[k][0].copy()
+    keep = sol.t < t_c
+    return np.append(sol.t[keep][1:], t_c), np.vstack([sol.y.T[keep][1:], y_c]), k
