@@ -92,7 +92,8 @@ def _print_summary(run_dir: Path, summary: dict) -> None:
     print(f"  full summary: {run_dir / 'summary.json'}")
 
 
-ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point"}
+ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point",
+            "descent-covariance": "gnc_nodes.analysis.covariance_maps"}
 
 
 def main(argv=None) -> int:
@@ -138,7 +139,8 @@ def main(argv=None) -> int:
     p_an = sub.add_parser("analyze", help="analyses without a run: " + ", ".join(ANALYSES))
     p_an.add_argument("analysis", choices=sorted(ANALYSES),
                       help="hover-point: ZVS type, dead-band dimension, R_r, Pi, P, ideal cost, "
-                           "thrust level at a position (gnc analyze hover-point --help)")
+                           "thrust level at a position; descent-covariance: linear-covariance "
+                           "sigma maps of radial descents (gnc analyze <analysis> --help)")
     p_bench = sub.add_parser("bench", help="benchmarks: gravity models and the full graph")
     p_bench.add_argument("--hours", type=float, default=24.0, help="simulated hours of the "
                          "Itokawa hovering graph benchmark")

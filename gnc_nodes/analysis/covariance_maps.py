@@ -165,3 +165,49 @@ def plot_sigma_map(cmap: CovarianceMap, set_id: int, path, title=None) -> Path:
                            f"avg σ {st.avg_sigma:.3f} m"), fontsize=10)
     fig.savefig(path, dpi=120)
     return path
+
+
+def main(argv=None) -> int:
+    """``gnc analyze descent-covariance``: σ maps of radial descents over the body (§5.4)."""
+    import argparse
+    import json
+
+    from gnc_nodes.models.body import make_body
+    from gnc_nodes.scenario import ScenarioError, body_parameters, load_scenario
+
+    ap = argparse.ArgumentParser(prog="gnc analyze descent-covariance",
+                                 description="Linear covariance of radial descents (Broschart "
+                                             "2006 §6.4, Eqs. 6.12-6.19; Table 6.1 sets)")
+    ap.add_argument("--scenario", required=True, help="scenario whose body to use")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE")
+    ap.add_argument("--start-radius", type=float, default=600.0, help="[m] descent start radius")
+    ap.add_argument("--end-radius", type=float, default=310.0, help="[m] target radius")
+    ap.add_argument("--duration", type=float, default=1200.0, help="[s] descent time")
+    ap.add_argument("--step", type=float, default=30.0, help="[deg] lat/lon grid step")
+    ap.add_argument("--out", default="bags/descent_covariance", help="output folder")
+    args = ap.parse_args(argv)
+    try:
+        scenario, base = load_scenario(args.scenario, args.overrides)
+    except ScenarioError as exc:
+        print(f"gnc analyze descent-covariance: {exc}")
+        return 2
+    bp = body_parameters(scenario, base)
+    body = make_body(bp["body.model"], **{k.split(".", 1)[1]: v for k, v in bp.items()
+                                         if k != "body.model"})
+    cmap = descent_sigma_map(body, r_start_m=args.start_radius, r_end_m=args.end_radius,
+                             t_f_s=args.duration, lat_step_deg=args.step, lon_step_deg=args.step)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    report = {}
+    for s, st in cmap.stats.items():
+        report[f"set_{s}"] = st._asdict()
+        path = plot_sigma_map(cmap, s, out / f"sigma_set{s}.png")
+        print(f"set #{s}: sigma max {st.max_sigma:.3f} m at (lat, lon) {st.max_at} deg, "
+              f"min {st.min_sigma:.3f} m at {st.min_at} deg, area-weighted mean "
+              f"{st.avg_sigma:.3f} m  -> {path}")
+    (out / "descent_covariance.json").write_text(json.dumps(report, indent=2, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
