@@ -149,7 +149,7 @@ class Progress:
         now = time.monotonic()
         if self.t0_wall is None:
             self.t0_wall = now
-        if not self.enabled:
+        if not self.enabled or (sim_elapsed_s <= 0.0 and not final):
             return
         wall = max(now - self.t0_wall, 1e-9)
         frac = min(sim_elapsed_s / self.duration_s, 1.0) if self.duration_s else 1.0
