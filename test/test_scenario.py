@@ -22,7 +22,9 @@ def _demo() -> dict:
 
 
 def test_shipped_scenarios_are_valid():
-    for name in ("hover_demo.yaml", "itokawa_hover.yaml"):
+    names = sorted(p.name for p in SCENARIOS.glob("*.yaml"))
+    assert {"hover_demo.yaml", "itokawa_hover.yaml", "oblate_hover.yaml"} <= set(names)
+    for name in names:
         scenario, base = load_scenario(SCENARIOS / name)
         info = expand(scenario, base).info
         assert info["zvs_type"] == "+,+,-"  # a 1-D dead-band bounds only +,+,- (Table 4.1)
