@@ -1,53 +1,22 @@
 """``gnc bench``: benchmarks (measurements, not pass/fail tests).
 
-1. Gravity evaluations per second per model (point mass, ellipsoid, polyhedron 1622 and
-   16220 faces) at hovering distances of Itokawa.
+1. Gravity evaluations per second per model (bench/bench_gravity.py: point mass, ellipsoid,
+   polyhedron 1622 and 16220 faces).
 2. Real-time factor of the full node graph for N hours of GDTS hovering at Itokawa on the
    1622-face polyhedron with 2 Hz lidar, with the CPU time of each node process.
 """
 from __future__ import annotations
 
 import json
+import runpy
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SHAPES = ROOT.parent / "shared" / "data" / "shapes"
-
-
-def _per_eval_seconds(fn, points: np.ndarray, min_time_s: float = 0.5) -> float:
-    fn(points[0])
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < min_time_s:
-        for p in points:
-            fn(p)
-        n += len(points)
-    return (time.perf_counter() - t0) / n
-
-
-def gravity_benchmark(shape_dir: Path) -> list[dict]:
-    from gnc_nodes.models.gravity import EllipsoidGravity, PointMassGravity, PolyhedronGravity
-    from gnc_nodes.models.shape import Polyhedron
-
-    rng = np.random.default_rng(0)
-    dirs = rng.standard_normal((64, 3))
-    points = 500.0 * dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
-    models = [("point_mass", PointMassGravity(2.2)),
-              ("ellipsoid", EllipsoidGravity(267.5, 147.0, 104.5, 1900.0))]
-    for name in ("itokawa_1622.obj", "itokawa_16220.obj"):
-        path = shape_dir / name
-        if path.is_file():
-            poly = Polyhedron.from_obj(str(path)).principal_frame()[0]
-            models.append((f"polyhedron ({len(poly.faces)} faces)",
-                           PolyhedronGravity(poly, 1900.0)))
-    rows = []
-    for label, model in models:
-        dt = _per_eval_seconds(model.acceleration, points)
-        rows.append({"model": label, "us_per_eval": dt * 1e6, "evals_per_s": 1.0 / dt})
-    return rows
 
 
 def graph_benchmark(hours: float, shape_file: Path) -> dict:
@@ -67,10 +36,12 @@ def graph_benchmark(hours: float, shape_file: Path) -> dict:
 
 def main(args) -> int:
     shape_dir = Path(args.shape).parent if args.shape else DEFAULT_SHAPES
-    print("gravity: one acceleration evaluation, points at 500 m")
-    rows = gravity_benchmark(shape_dir)
-    for r in rows:
-        print(f"  {r['model']:28s} {r['us_per_eval']:10.1f} us/eval  {r['evals_per_s']:12.0f} evals/s")
+    # the gravity benchmark has one home, bench/bench_gravity.py (also runnable on its own)
+    argv, sys.argv = sys.argv, ["bench_gravity.py", "--shapes", str(shape_dir)]
+    try:
+        runpy.run_path(str(ROOT / "bench" / "bench_gravity.py"), run_name="__main__")
+    finally:
+        sys.argv = argv
     shape = Path(args.shape) if args.shape else DEFAULT_SHAPES / "itokawa_1622.obj"
     if not shape.is_file():
         print(f"graph benchmark skipped: {shape} not found (pass --shape)")

@@ -9,7 +9,7 @@ Topic names use ``{sc}`` for the spacecraft namespace (e.g. ``sc1``).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 TICK_TOPIC = "/gnc/tick"
 ACK_TOPIC = "/gnc/ack"
@@ -27,7 +27,6 @@ class NodeSpec:
     subscribes: dict[str, str]
     lockstep: bool = True  # acknowledges every frame on /gnc/ack
     description: str = ""
-    extra_subscribes: list[str] = field(default_factory=list)
 
 
 _TRUTH_PUBS = {
