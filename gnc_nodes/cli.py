@@ -31,9 +31,7 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
 def run_scenario_file(scenario_path, overrides=(), duration_s=None, seed=None, out=None,
                       progress=True, wall_timeout_s=None) -> tuple[Path, dict]:
     """Validate, run and post-process one scenario; returns (run dir, summary)."""
-    from gnc_nodes.analysis.bag_reader import read_run
-    from gnc_nodes.analysis.plots import make_plots
-    from gnc_nodes.analysis.summary import summarize
+    from gnc_nodes.analysis.report import analyze_run, write_summary
     from gnc_nodes.runner import run_graph
 
     scenario, base = load_scenario(scenario_path, overrides, duration_s, seed)
@@ -57,17 +55,14 @@ def run_scenario_file(scenario_path, overrides=(), duration_s=None, seed=None, o
     info = dict(expanded.info, wall_time_s=result.wall_time_s, node_cpu_s=result.node_cpu_s,
                 run_ok=result.ok,
                 interrupted=result.interrupted, failures=result.failures)
-    summary: dict = {"scenario": scenario.name, "run_ok": result.ok,
-                     "interrupted": result.interrupted, "failures": result.failures}
-    bag = run_dir / "run.mcap"
-    if bag.exists():
-        run = read_run(run_dir)
-        summary = summarize(run, info)
-        summary.update({"run_ok": result.ok, "interrupted": result.interrupted,
-                        "failures": result.failures, "node_cpu_s": result.node_cpu_s})
-        summary["plots"] = [str(p) for p in make_plots(run, run_dir, info)]
-    summary["warnings"] = result.warnings
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    outcome = {"run_ok": result.ok, "interrupted": result.interrupted,
+               "failures": result.failures, "warnings": result.warnings,
+               "node_cpu_s": result.node_cpu_s}
+    if (run_dir / "run.mcap").exists():
+        summary = analyze_run(run_dir, info, run_dir, extra=outcome)
+    else:
+        summary = {"scenario": scenario.name, **outcome}
+        write_summary(run_dir, summary)
     for failure in result.failures:
         print(f"gnc run: {failure}", file=sys.stderr)
     for warning in result.warnings:

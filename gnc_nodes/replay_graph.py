@@ -9,7 +9,6 @@ bag holds the new estimates beside the recorded truth and is scored and plotted 
 from __future__ import annotations
 
 import dataclasses
-import json
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
@@ -73,9 +72,8 @@ def _scenario_info(run_dir: Path) -> dict:
 def run_replay(path, filter_type=None, overrides=(), params_file=None, out=None,
                progress=True, wall_timeout_s=None) -> tuple[Path, dict]:
     """Replay one recorded run through a fresh nav_filter; returns (new run dir, summary)."""
-    from gnc_nodes.analysis.bag_reader import read_run, topic_counts
-    from gnc_nodes.analysis.plots import make_plots
-    from gnc_nodes.analysis.summary import summarize
+    from gnc_nodes.analysis.bag_reader import topic_counts
+    from gnc_nodes.analysis.report import analyze_run, write_summary
     from gnc_nodes.runner import run_graph
 
     run_dir, bag = resolve_run(path)
@@ -120,13 +118,14 @@ def run_replay(path, filter_type=None, overrides=(), params_file=None, out=None,
               file=sys.stderr)
     result = run_graph(node_params, fq, out_dir, duration, float(params.get("start_time_s", 0.0)),
                        progress=progress, wall_timeout_s=wall_timeout_s)
-    summary = {"source_bag": str(bag), "run_ok": result.ok, "failures": result.failures}
+    outcome = {"source_bag": str(bag), "run_ok": result.ok, "failures": result.failures,
+               "warnings": result.warnings, "node_cpu_s": result.node_cpu_s}
     if (out_dir / "run.mcap").exists():
-        run = read_run(out_dir)
         info = dict(info, wall_time_s=result.wall_time_s, scenario=f"replay of {run_dir.name}")
-        summary = {**summarize(run, info), **summary, "node_cpu_s": result.node_cpu_s}
-        summary["plots"] = [str(p) for p in make_plots(run, out_dir, info)]
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+        summary = analyze_run(out_dir, info, out_dir, extra=outcome)
+    else:
+        summary = outcome
+        write_summary(out_dir, summary)
     for failure in result.failures:
         print(f"gnc replay: {failure}", file=sys.stderr)
     return out_dir, summary

@@ -9,25 +9,35 @@ import json
 from pathlib import Path
 
 from .bag_reader import read_run
-from .summary import summarize
+from .summary import jsonable, summarize
 
 SUMMARY_NAME = "summary.json"
 
 
-def analyze_run(path, scenario_info: dict | None = None, out_dir=None, plots: bool = True) -> dict:
+def write_summary(out_dir, summary: dict) -> Path:
+    """The one writer of summary.json: strict JSON (NaN/inf become null)."""
+    path = Path(out_dir) / SUMMARY_NAME
+    path.write_text(json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def analyze_run(path, scenario_info: dict | None = None, out_dir=None, plots: bool = True,
+                extra: dict | None = None) -> dict:
     """Read ``path`` (run dir or .mcap), write ``summary.json`` (+ plots) to ``out_dir``.
 
-    ``out_dir`` defaults to the directory of the bag. Returns the summary dict,
-    with the written plot paths under ``"plots"``.
+    ``out_dir`` defaults to the directory of the bag; ``extra`` entries (e.g. the runner's
+    run_ok / failures) are added to the summary. Returns the summary dict, with the written
+    plot file names under ``"plots"``.
     """
     run = read_run(path)
     out = Path(out_dir) if out_dir is not None else run.path.parent
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(run, scenario_info)
+    summary.update(extra or {})
     if plots:
         from .plots import make_plots
         summary["plots"] = [p.name for p in make_plots(run, out, scenario_info)]
-    (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    write_summary(out, summary)
     return summary
 
 
