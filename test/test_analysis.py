@@ -383,6 +383,52 @@ def test_read_run_only_summary_cut(synthetic, tmp_path):
     assert part.counts == topic_counts(synthetic[0])
 
 
+def test_read_run_index_inconsistent_with_data(synthetic, tmp_path):
+    """Footer and summary intact but a chunk index points to the wrong place (what mcap's
+    Writer.finish() produced after a KeyboardInterrupt inside add_message): every message is
+    recovered by stream reading, with the warning naming the problem."""
+    from mcap.reader import make_reader
+    import struct
+    data = bytearray((synthetic[0] / "run.mcap").read_bytes())
+    with open(synthetic[0] / "run.mcap", "rb") as f:
+        ci = make_reader(f).get_summary().chunk_indexes[0]
+    packed = struct.pack("<QQQ", ci.message_start_time, ci.message_end_time, ci.chunk_start_offset)
+    at = bytes(data).rindex(packed) + 16
+    data[at: at + 8] = struct.pack("<Q", ci.chunk_start_offset + 1)
+    bad = tmp_path / "bad_index.mcap"
+    bad.write_bytes(bytes(data))
+    with pytest.warns(TruncatedBagWarning, match="index inconsistent with its data"):
+        part = read_run(bad)
+    assert part.counts == topic_counts(synthetic[0])
+
+
+def test_malformed_record_keeps_rest_of_bag(tmp_path):
+    """A malformed message record inside one chunk loses only that chunk's remaining records,
+    never yields a garbage message, and all later chunks are still read."""
+    import struct
+    d = tmp_path / "chunks"
+    make_run(d, n=40, chunk_size=20_000, compression=CompressionType.NONE)
+    good = read_run(d)
+    from mcap.reader import make_reader
+    with open(d / "run.mcap", "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) > 3
+    data = bytearray((d / "run.mcap").read_bytes())
+    # Chunk record: opcode, length, start/end time, uncompressed size, crc, compression "",
+    # records length, then the records: the first record's length field is 1 byte further.
+    records = chunks[1].chunk_start_offset + 9 + 8 * 3 + 4 + 4 + 8
+    assert data[records] == 0x05 or data[records] in (0x03, 0x04)  # message/schema/channel
+    struct.pack_into("<Q", data, records + 1, 3)  # 3 bytes: too short for any message
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data[: len(data) - 40]))  # also cut the summary: stream reading
+    with pytest.warns(TruncatedBagWarning):
+        part = read_run(bad)
+    with pytest.warns(TruncatedBagWarning):
+        recovered = set(read_raw(bad))
+    assert recovered < set(read_raw(d))  # a strict subset: nothing made up
+    assert part.truth.t[-1] == good.truth.t[-1]  # the chunks after the bad one are read
+
+
 def test_spacecraft_namespace(tmp_path):
     d = tmp_path / "other"
     make_run(d, n=3, sc="scout")

@@ -13,10 +13,10 @@ Conventions of every array below:
 * per-frame topics are sorted by stamp (stable, so equal stamps keep log order);
 * topics absent from the bag give empty arrays of the right shape.
 
-A truncated MCAP (writer killed: no footer / summary) is read by a linear
-stream scan up to the last complete message, salvaging the complete records of
-a half-written final chunk; a :class:`TruncatedBagWarning` says how many
-messages were recovered.
+A truncated MCAP (writer killed: no footer / summary), or one whose index does
+not match its data, is read by a linear stream scan up to the last complete
+message, salvaging the complete records of a half-written or malformed chunk; a
+:class:`TruncatedBagWarning` says how many messages were recovered.
 """
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Chunk, Message, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -97,11 +97,50 @@ def _file_complete(f) -> bool:
     return True
 
 
+def _decompress_prefix(compression: str, data: bytes) -> bytes:
+    """As much of a chunk's records as ``data`` (complete or cut short) decompresses to."""
+    try:
+        if compression == "zstd":
+            import zstandard
+            return zstandard.ZstdDecompressor().decompressobj().decompress(data)
+        if compression == "lz4":
+            import lz4.frame
+            return lz4.frame.LZ4FrameDecompressor().decompress(data)
+    except Exception:  # noqa: BLE001 - a corrupt stream simply yields nothing
+        return b""
+    return data if compression == "" else b""
+
+
+def _records_in(data: bytes) -> list:
+    """Schema/Channel/Message records of chunk ``data``, up to the first malformed one.
+
+    Our own parser rather than mcap's ``breakup_chunk``, which raises on the first bad
+    record and so loses the good records before it.
+    """
+    out, pos = [], 0
+    while pos + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        body = data[pos + 9: pos + 9 + length]
+        if len(body) < length or (opcode == Opcode.MESSAGE and length < 22):
+            break
+        stream = ReadDataStream(io.BytesIO(body))
+        try:
+            if opcode == Opcode.MESSAGE:
+                out.append(Message.read(stream, length))
+            elif opcode == Opcode.CHANNEL:
+                out.append(Channel.read(stream))
+            elif opcode == Opcode.SCHEMA:
+                out.append(Schema.read(stream))
+        except (McapError, struct.error, UnicodeDecodeError):
+            break
+        pos += 9 + length
+    return out
+
+
 def _salvage_partial_chunk(tail: bytes) -> list:
-    """Complete Schema/Channel/Message records at the start of a half-written Chunk record.
+    """Complete records at the start of a half-written Chunk record.
 
     ``tail`` starts at the opcode of the record the stream reader could not finish.
-    Compressed data is decompressed as far as it goes (zstd / lz4 streaming).
     """
     if len(tail) < 9 or tail[0] != Opcode.CHUNK:
         return []
@@ -112,43 +151,24 @@ def _salvage_partial_chunk(tail: bytes) -> list:
         s.read(8)  # declared compressed length: the data is cut short anyway
     except (struct.error, UnicodeDecodeError):
         return []
-    data = s.read()
-    try:
-        if compression == "zstd":
-            import zstandard
-            data = zstandard.ZstdDecompressor().decompressobj().decompress(data)
-        elif compression == "lz4":
-            import lz4.frame
-            data = lz4.frame.LZ4FrameDecompressor().decompress(data)
-        elif compression != "":
-            return []
-    except Exception:  # noqa: BLE001 - a corrupt tail simply yields nothing more
-        return []
-    out, pos = [], 0
-    while pos + 9 <= len(data):
-        opcode, length = struct.unpack_from("<BQ", data, pos)
-        body = data[pos + 9: pos + 9 + length]
-        if len(body) < length:
-            break
-        stream = ReadDataStream(io.BytesIO(body))
-        if opcode == Opcode.MESSAGE:
-            out.append(Message.read(stream, length))
-        elif opcode == Opcode.CHANNEL:
-            out.append(Channel.read(stream))
-        elif opcode == Opcode.SCHEMA:
-            out.append(Schema.read(stream))
-        pos += 9 + length
-    return out
+    return _records_in(_decompress_prefix(compression, s.read()))
 
 
 def _scan_truncated(f) -> list:
-    """(schema, channel, message) of every complete message, by linear stream reading."""
+    """(schema, channel, message) of every complete message, by linear stream reading.
+
+    A chunk with a malformed record keeps the records before it; reading goes on with the
+    next chunk.
+    """
     f.seek(0)
     reader = StreamReader(f, emit_chunks=True)
     records, good_end = [], len(MCAP_MAGIC)
     try:
         for rec in reader.records:
-            records.extend(breakup_chunk(rec) if isinstance(rec, Chunk) else [rec])
+            if isinstance(rec, Chunk):
+                records.extend(_records_in(_decompress_prefix(rec.compression, rec.data)))
+            else:
+                records.append(rec)
             good_end = f.tell()
     except (McapError, struct.error, ValueError, UnicodeDecodeError, zlib.error):
         f.seek(good_end)
@@ -174,14 +194,19 @@ def _iter_messages(p: Path, topics=None) -> Iterator[tuple]:
     Truncated files fall back to stream reading (warns TruncatedBagWarning).
     """
     with open(p, "rb") as f:
+        problem = "truncated MCAP (no valid footer/summary)"
         if _file_complete(f):
             f.seek(0)
-            yield from SeekingReader(f).iter_messages(topics=topics, log_time_order=True)
-            return
+            try:  # read fully first: a bad index must not yield some messages, then fail
+                indexed = list(SeekingReader(f).iter_messages(topics=topics, log_time_order=True))
+            except (McapError, struct.error, ValueError, zlib.error) as exc:
+                problem = f"MCAP index inconsistent with its data ({type(exc).__name__})"
+            else:
+                yield from indexed
+                return
         msgs = _scan_truncated(f)
-    warnings.warn(
-        f"{p}: truncated MCAP (no valid footer/summary); recovered {len(msgs)} complete "
-        "messages by stream reading", TruncatedBagWarning, stacklevel=3)
+    warnings.warn(f"{p}: {problem}; recovered {len(msgs)} complete messages by stream reading",
+                  TruncatedBagWarning, stacklevel=3)
     wanted = None if topics is None else set([topics] if isinstance(topics, str) else topics)
     for m in msgs:
         if wanted is None or m[1].topic in wanted:

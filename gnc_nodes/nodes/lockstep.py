@@ -292,9 +292,13 @@ class LockstepNode(GncNode):
             executor.spin_once(timeout_sec=0.01)
 
 
-def run_node(node_cls, args=None) -> None:
-    """The common main(): init, construct, run to completion, clean exit on Ctrl-C."""
-    rclpy.init(args=args)
+def run_node(node_cls, args=None, signal_handler_options=None) -> None:
+    """The common main(): init, construct, run to completion, clean exit on Ctrl-C.
+
+    ``signal_handler_options``: passed to ``rclpy.init`` (None = rclpy's default, SIGINT and
+    SIGTERM become a shutdown plus a KeyboardInterrupt wherever Python happens to be).
+    """
+    rclpy.init(args=args, signal_handler_options=signal_handler_options)
     node = None
     code = 0
     try:

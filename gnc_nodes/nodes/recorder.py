@@ -10,10 +10,12 @@ a readable bag. See docs/nodes.md.
 from __future__ import annotations
 
 import importlib
+import signal
 import time
 from pathlib import Path
 
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from rclpy.serialization import deserialize_message
 
 from gnc_msgs.msg import Ack, Tick
@@ -30,6 +32,13 @@ def import_message(type_name: str):
 class Recorder(GncNode):
     def __init__(self):
         super().__init__("recorder")
+        self.stop_signal: int | None = None
+        # A KeyboardInterrupt raised inside mcap's Writer.add_message leaves the chunk builder
+        # and its message index inconsistent, and finish() then writes a bag whose index points
+        # past its data (reproduced: ~7 % of interrupted writes). So SIGINT/SIGTERM only set a
+        # flag here, checked between messages; main() disables rclpy's own handlers.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_stop_signal)
         self.declare_parameter("topics", [""])  # "topic|pkg/msg/Type"
         self.declare_parameter("output_dir", "bags/recording")
         self.declare_parameter("lockstep_nodes", [""])
@@ -62,6 +71,9 @@ class Recorder(GncNode):
                 self.final_acks[ack.node] = ack  # the latest ack carries the latest counts
             return on_ack
         return lambda data: write(topic, data, time.time_ns())
+
+    def _on_stop_signal(self, signum, _frame) -> None:
+        self.stop_signal = signum
 
     def _complete(self) -> bool:
         """All final acks in, and every reported publication recorded."""
@@ -96,6 +108,8 @@ class Recorder(GncNode):
         try:
             while not self._complete():
                 executor.spin_once(timeout_sec=0.05)
+                if self.stop_signal is not None:
+                    raise KeyboardInterrupt  # after the bag is closed below: exit code 130
                 now = time.monotonic()
                 if self.writer.counts.get(graph.TICK_TOPIC, 0) == 0:
                     if self.publishers_matched() and now - announced > 0.2:
@@ -116,8 +130,8 @@ class Recorder(GncNode):
 
 
 def main(args=None):
-    # rclpy turns SIGINT and SIGTERM into a shutdown; run()'s finally closes the bag.
-    run_node(Recorder, args)
+    # SIGINT / SIGTERM set Recorder.stop_signal; run() then closes the bag and exits with 130.
+    run_node(Recorder, args, signal_handler_options=SignalHandlerOptions.NO)
 
 
 if __name__ == "__main__":
