@@ -77,12 +77,12 @@ def _dump_yaml(data) -> str:
 
 def _print_summary(run_dir: Path, summary: dict) -> None:
     keys = ["run_ok", "sim_duration_s", "wall_time_s", "real_time_factor", "impact", "escape",
-            "delta_v_total_m_s", "delta_v_per_day_m_s", "ideal_delta_v_per_day_m_s",
+            "touchdown_speed_m_s", "touchdown_miss_m", "delta_v_total_m_s", "delta_v_per_day_m_s", "ideal_delta_v_per_day_m_s",
             "position_error_rms_m", "velocity_error_rms_m_s", "fraction_inside_3sigma",
             "jacobi_drift_m2_s2"]
     print(f"run folder: {run_dir}")
     for k in keys:
-        if k in summary:
+        if k in summary and not (k.startswith("touchdown") and summary[k] is None):
             print(f"  {k:28s} {summary[k]}")
     print(f"  full summary: {run_dir / 'summary.json'}")
 

@@ -35,6 +35,7 @@ _TRUTH_PUBS = {
     "/truth/body": "gnc_msgs/msg/BodyState",
     "/{sc}/truth/state": "gnc_msgs/msg/SpacecraftState",
     "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment",
+    "/{sc}/truth/touchdown": "gnc_msgs/msg/Touchdown",
 }
 
 NODE_SPECS: dict[str, NodeSpec] = {

@@ -99,10 +99,12 @@ class NavFilterParams(_Strict):
 
 
 class GuidanceParams(_Strict):
-    mode: Literal["gdts_hover"] = "gdts_hover"
-    hover_point_m: Vec3
+    mode: Literal["gdts_hover", "sliding_descent"] = "gdts_hover"
+    hover_point_m: Vec3                      # hover point, or the descent start point
     deadband_half_width_m: Positive = 10.0
     thrust_to_gravity_ratio: Annotated[float, Field(ge=50, le=100)] = 80.0
+    descent_m: Positive = 50.0               # sliding_descent: h0 falls by this much ...
+    descent_duration_s: Positive = 1200.0    # ... in this time, then keeps sliding (§6.6.3)
 
 
 class RecorderParams(_Strict):
@@ -234,7 +236,7 @@ class ExpandedScenario(BaseModel):
 
 def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     """Derive every node's complete parameter set; raises ScenarioError on geometric problems."""
-    from gnc_nodes.flight.hover_guidance import hover_setup
+    from gnc_nodes.flight.hover_guidance import hover_setup, sliding_descent_setup
     from gnc_nodes.models.body import make_body
 
     bp = body_parameters(s, base_dir)
@@ -245,8 +247,9 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     if body.shape.contains(r0[None, :])[0]:
         raise ScenarioError(s.name, ["nodes.guidance.hover_point_m: inside the body"])
     try:
-        setup = hover_setup(body.gravity, body.spin_rate, body.shape, r0,
-                            g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics)
+        make_setup = sliding_descent_setup if g.mode == "sliding_descent" else hover_setup
+        setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
+                           g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics)
     except ValueError as exc:
         raise ScenarioError(s.name, [f"nodes.guidance.hover_point_m: {exc}"]) from None
 
@@ -269,6 +272,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                            "frame_length_s": s.frame_length_s, "start_time_s": s.start_time_s,
                            "initial_position_m": r_init.tolist(),
                            "initial_velocity_m_s": v_init.tolist(),
+                           **({"touchdown_target_m": (setup.r0 + setup.h0 * setup.s_hat).tolist()}
+                              if g.mode == "sliding_descent" else {}),
                            "lockstep_nodes": lockstep,
                            "ready_nodes": [fq[n] for n in names if n != "truth_sim"]}
     if s.nodes.lidar is not None:
@@ -300,7 +305,9 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                                  if body.model == "polyhedron" else None),
             "nominal_acceleration_m_s2": setup.a0_norm, "altitude_target_m": setup.h0,
             "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
-            "thrust_m_s2": setup.thrust_max,
+            "thrust_m_s2": setup.thrust_max, "guidance_mode": g.mode,
+            "descent_rate_m_s": (g.descent_m / g.descent_duration_s
+                                 if g.mode == "sliding_descent" else 0.0),
             "resonance_radius_m": float((body.gm / body.spin_rate**2) ** (1 / 3)),
             "escape_radius_m": s.nodes.truth_sim.escape_radius_m,
             "score_after_s": s.score_after_s, "spacecraft": s.spacecraft,

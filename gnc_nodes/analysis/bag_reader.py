@@ -360,6 +360,20 @@ class GuidanceData:
 
 
 @dataclass
+class TouchdownData:
+    """/<sc>/truth/touchdown: first surface contact (absent unless the run ended by touchdown)."""
+    t: float                            # [s] touchdown time
+    r: np.ndarray                       # (3,) [m] contact point, body-fixed
+    normal: np.ndarray                  # (3,) outward unit surface normal
+    v: np.ndarray                       # (3,) [m/s] relative to the rotating surface
+    normal_speed: float                 # [m/s] v.n (negative: into the surface)
+    tangential_speed: float             # [m/s]
+    speed: float                        # [m/s]
+    target: Optional[np.ndarray]        # (3,) [m] guidance aim point, or None
+    miss_distance: float                # [m] NaN without a target
+
+
+@dataclass
 class ThrustData:
     """/<sc>/guidance/thrust_command: open-loop acceleration per frame, burns flattened."""
     t: np.ndarray = field(default_factory=_f)                       # [s] time of issue
@@ -423,6 +437,7 @@ class RunData:
     ack_last_frame: dict                # node -> last frame acknowledged
     truncated: bool = False             # True if recovered from a truncated MCAP
     metadata: Optional[dict] = None     # metadata.yaml of the run directory, if any
+    touchdown: Optional[TouchdownData] = None   # set if the run ended by touchdown
 
     @property
     def t_span(self) -> tuple[float, float]:
@@ -581,6 +596,18 @@ def _thrust(msgs) -> ThrustData:
                       burn_acc=b[:, 2:5], burn_frame=b[:, 5].astype(np.int64))
 
 
+def _touchdown(msgs) -> Optional[TouchdownData]:
+    if not msgs:
+        return None
+    m = msgs[0]
+    return TouchdownData(
+        t=float(m.time_s), r=np.array(_v3(m.position)), normal=np.array(_v3(m.normal)),
+        v=np.array(_v3(m.velocity)), normal_speed=float(m.normal_speed),
+        tangential_speed=float(m.tangential_speed), speed=float(m.speed),
+        target=np.array(_v3(m.target)) if m.has_target else None,
+        miss_distance=float(m.miss_distance))
+
+
 def _body(msgs) -> BodyData:
     if not msgs:
         return BodyData()
@@ -618,6 +645,7 @@ def run_topics(spacecraft: str) -> dict[str, str]:
     ns = f"/{spacecraft}"
     return {
         "truth": f"{ns}/truth/state", "segment": f"{ns}/truth/segment", "estimates": f"{ns}/nav/estimate",
+        "touchdown": f"{ns}/truth/touchdown",
         "lidar": f"{ns}/lidar/ranges", "navcam": f"{ns}/navcam/observations",
         "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
         "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",
@@ -696,4 +724,5 @@ def read_run(path, spacecraft: Optional[str] = None) -> RunData:
         estimates=_estimates(get("estimates")), lidar=_lidar(get("lidar")), navcam=_navcam(get("navcam")),
         guidance=_guidance(get("guidance")), thrust=_thrust(get("thrust")), body=_body(get("body")),
         ticks=_ticks(get("ticks")), clock_t=clock, counts=dec.counts, ack_counts=ack_counts,
-        ack_last_frame=ack_frames, truncated=dec.truncated, metadata=_load_metadata(bag))
+        ack_last_frame=ack_frames, truncated=dec.truncated, metadata=_load_metadata(bag),
+        touchdown=_touchdown(get("touchdown")))

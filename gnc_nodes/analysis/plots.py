@@ -254,6 +254,70 @@ def plot_jacobi(run, path, info) -> Path:
     return _save(fig, path)
 
 
+# --------------------------------------------------------------------------- descent
+def _tangent_basis(n):
+    """Two unit vectors spanning the plane normal to n (3,)."""
+    n = np.asarray(n, float) / np.linalg.norm(n)
+    e1 = np.cross(n, [0.0, 0.0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(n, e1)
+
+
+def plot_descent(run, path, info) -> Path:
+    """Descent to touchdown: speed relative to the surface (total and along the touchdown
+    normal) vs time, and, in the tangent plane at the contact point, the truth ground track,
+    the aim point, the contact point and the navigation filter's 1σ/3σ position ellipses at its
+    last estimate before touchdown (Broschart §6.5–6.6 style)."""
+    fig = _fig(13, 5.5)
+    ax_v, ax_p = fig.subplots(1, 2, width_ratios=[1.6, 1.0])
+    fig.suptitle(_title(run, info, "Descent to touchdown"))
+    td, seg = run.touchdown, run.segment
+    if td is None or not len(seg):
+        _no_data(ax_v, "touchdown record or truth segments")
+        return _save(fig, path)
+    n = td.normal
+    th = _hours(run, seg.t)
+    ax_v.plot(th, np.linalg.norm(seg.v, axis=1) * 100, color="C0", lw=1.2, label="speed |v|")
+    ax_v.plot(th, -(seg.v @ n) * 100, color="C1", lw=1, label="descent rate −v·n̂ (touchdown normal)")
+    ax_v.plot(_hours(run, [td.t]), [td.speed * 100], "X", color="C3", ms=9,
+              label=f"touchdown: {td.speed * 100:.2f} cm/s (normal {-td.normal_speed * 100:.2f}, "
+                    f"tangential {td.tangential_speed * 100:.2f})")
+    ax_v.set(xlabel="time since start [h]", ylabel="speed relative to the surface [cm/s]")
+    ax_v.grid(alpha=0.3)
+    _legend(ax_v, loc="upper left")
+
+    e1, e2 = _tangent_basis(n)
+    plane = np.column_stack([e1, e2])                # (3, 2): body frame -> tangent plane
+
+    def to_plane(r):
+        return (np.atleast_2d(r) - td.r) @ plane
+    track = to_plane(seg.r)
+    ax_p.plot(track[:, 0], track[:, 1], color="C0", lw=1, label="truth ground track")
+    ax_p.plot(0.0, 0.0, "X", color="C3", ms=9, label="contact point")
+    if td.target is not None:
+        tgt = to_plane(td.target)[0]
+        ax_p.plot(*tgt, "*", color="k", ms=11, label=f"aim point (miss {td.miss_distance:.2f} m)")
+    est = run.estimates
+    before = np.flatnonzero(est.t <= td.t + 1e-9) if len(est) else np.empty(0, int)
+    if len(before):
+        k = int(before[-1])
+        centre = to_plane(est.x[k, :3])[0]
+        cov = plane.T @ est.P[k, :3, :3] @ plane
+        vals, vecs = np.linalg.eigh(cov)
+        angle = float(np.degrees(np.arctan2(vecs[1, 1], vecs[0, 1])))
+        for m, ls in ((1, "-"), (3, "--")):
+            ax_p.add_patch(Ellipse(centre, 2 * m * np.sqrt(max(vals[1], 0.0)),
+                                   2 * m * np.sqrt(max(vals[0], 0.0)), angle=angle, fill=False,
+                                   ec="C2", ls=ls, lw=1.2, label=f"filter {m}σ at t = {est.t[k]:.0f} s"))
+        ax_p.plot(*centre, "+", color="C2", ms=9, label="filter estimate")
+    ax_p.set(xlabel="tangent plane at contact, e₁ [m]", ylabel="e₂ [m]")
+    ax_p.set_aspect("equal", adjustable="datalim")
+    ax_p.grid(alpha=0.3)
+    handles, labels = ax_p.get_legend_handles_labels()
+    ax_p.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncols=2, fontsize=8)
+    return _save(fig, path)
+
+
 PLOTS = {
     "trajectory.png": plot_trajectory,
     "estimation_error.png": plot_estimation_error,
@@ -264,11 +328,15 @@ PLOTS = {
 
 
 def make_plots(run, out_dir, scenario_info: dict | None = None) -> list[Path]:
-    """Write trajectory, estimation_error, altitude, delta_v and jacobi PNGs into ``out_dir``.
+    """Write trajectory, estimation_error, altitude, delta_v and jacobi PNGs into ``out_dir``,
+    and descent.png for a run that ended by touchdown.
 
-    Returns the written paths (always all five; panels without data say so).
+    Returns the written paths (always the first five; panels without data say so).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     info = dict(scenario_info or {})
-    return [fn(run, out / name, info) for name, fn in PLOTS.items()]
+    paths = [fn(run, out / name, info) for name, fn in PLOTS.items()]
+    if run.touchdown is not None:
+        paths.append(plot_descent(run, out / "descent.png", info))
+    return paths

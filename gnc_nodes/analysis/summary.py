@@ -339,6 +339,15 @@ def _events(run, info) -> dict:
     if esc_r is not None and len(tr):
         esc = radius > esc_r
         out.update(escape=bool(esc.any()), escape_time_s=float(tr.t[np.argmax(esc)]) if esc.any() else None)
+    td = run.touchdown
+    out["touchdown"] = None if td is None else {
+        "time_s": td.t, "position_m": td.r.tolist(), "normal": td.normal.tolist(),
+        "velocity_m_s": td.v.tolist(), "normal_speed_m_s": td.normal_speed,
+        "tangential_speed_m_s": td.tangential_speed, "speed_m_s": td.speed,
+        "target_m": None if td.target is None else td.target.tolist(),
+        "miss_distance_m": td.miss_distance}
+    if td is not None:
+        out.update(impact=True, impact_time_s=td.t)
     return out
 
 
@@ -362,6 +371,7 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
 
     Top level: scenario, spacecraft, bag and flat headline figures
     (sim_duration_s, wall_time_s, real_time_factor, impact, escape,
+    touchdown_speed_m_s, touchdown_miss_m (None unless the run ended by touchdown),
     delta_v_total_m_s, delta_v_per_day_m_s, ideal_delta_v_per_day_m_s,
     position_error_rms_m, velocity_error_rms_m_s, fraction_inside_3sigma,
     jacobi_drift_m2_s2, fraction_time_inside_deadband); then the sections
@@ -383,6 +393,8 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
     headline = {  # flat copies of the key figures, for tables and the CLI
         "sim_duration_s": tm["sim_duration_s"], "wall_time_s": tm["wall_time_s"],
         "real_time_factor": tm["real_time_factor"], "impact": ev["impact"], "escape": ev["escape"],
+        "touchdown_speed_m_s": ev["touchdown"]["speed_m_s"] if ev["touchdown"] else None,
+        "touchdown_miss_m": ev["touchdown"]["miss_distance_m"] if ev["touchdown"] else None,
         "delta_v_total_m_s": dv["delta_v_total_m_s"], "delta_v_per_day_m_s": dv["delta_v_per_day_m_s"],
         "ideal_delta_v_per_day_m_s": dv["ideal_delta_v_per_day_m_s"],
         "position_error_rms_m": est.get("position_rms_m"), "velocity_error_rms_m_s": est.get("velocity_rms_m_s"),

@@ -27,7 +27,7 @@ from gnc_nodes.models import measurements as meas
 from gnc_nodes.models.thrust import Burn
 
 __all__ = ["PlaneDeadband", "CylinderDeadband", "SphereDeadband", "AltitudeDeadband",
-           "make_deadband", "deadband_for_zvs", "reflection_burn"]
+           "make_deadband", "deadband_for_zvs", "reflection_burn", "moving_band_burn"]
 
 
 def _unit(v, what):
@@ -213,4 +213,29 @@ def reflection_burn(t_c, velocity, c_hat, thrust_max, min_burn_s=0.0, uncancelle
         if not decel > 0.0:
             raise ValueError("T_m does not exceed the uncancelled acceleration along c_hat")
     duration = max(2.0 * abs(v_n) / decel, min_burn_s)                      # Eq. 5.45
+    return Burn(float(t_c), float(duration), -thrust_max * c_hat)
+
+
+def moving_band_burn(t_c, margin_rate, grad_margin, c_hat, thrust_max, natural_acc,
+                     min_burn_s=0.0) -> Burn:
+    """Fixed-duration burn reversing the rate of a dead-band margin at a *moving* boundary.
+
+    t_c [s] crossing time; margin_rate ṁ₋ [m/s] (> 0 leaving the band; it includes the
+    boundary's own motion, e.g. ∓ḣ₀ for a sliding altitude target); grad_margin ∇m (3,)
+    [m/m]; ĉ (3,) unit outward control direction (T_DB = −T_m ĉ); thrust_max T_m [m/s²];
+    natural_acc a (3,) [m/s²] (gravity, centrifugal, Coriolis: nothing is cancelled). In a
+    locally uniform field the margin decelerates at T_m ∇m·ĉ − ∇m·a, so
+
+        t_burn = 2 ṁ₋ / (T_m ∇m·ĉ − ∇m·a)                       [derived]
+
+    For a fixed band with ∇m = ĉ and a = 0 this is Eq. 5.45. Used by the sliding dead-band
+    descent (Broschart §6.6), offline (:mod:`gnc_nodes.flight.descent`) and in the guidance
+    node (:class:`gnc_nodes.flight.hover_guidance.HoverGuidance`).
+    """
+    grad_margin = np.asarray(grad_margin, float)
+    c_hat = np.asarray(c_hat, float)
+    decel = thrust_max * float(grad_margin @ c_hat) - float(grad_margin @ np.asarray(natural_acc, float))
+    if not decel > 0.0:
+        raise ValueError("T_m does not overcome the natural acceleration at the boundary")
+    duration = max(2.0 * max(float(margin_rate), 0.0) / decel, min_burn_s)
     return Burn(float(t_c), float(duration), -thrust_max * c_hat)

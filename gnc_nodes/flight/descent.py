@@ -41,7 +41,7 @@ from typing import List, NamedTuple, Optional
 
 import numpy as np
 
-from gnc_nodes.flight.deadbands import reflection_burn
+from gnc_nodes.flight.deadbands import moving_band_burn, reflection_burn
 from gnc_nodes.flight.hover_laws import normal_boresight
 from gnc_nodes.models import measurements as meas
 from gnc_nodes.models.shape import Ellipsoid
@@ -266,10 +266,10 @@ def run_sliding_descent(dynamics, shape, setup: SlidingDescentSetup, *, v0=None,
             burn = reflection_burn(t, y[3:], c_hat, setup.thrust_max, uncancelled_acc=a_nat)
             dur = burn.duration_s
         else:
-            decel = setup.thrust_max * float(grad_m @ c_hat) - float(grad_m @ a_nat)
-            if not decel > 0.0:
-                raise RuntimeError("T_m does not overcome the natural acceleration at the boundary")
-            dur = 2.0 * max(mdot, 0.0) / decel
+            try:
+                dur = moving_band_burn(t, mdot, grad_m, c_hat, setup.thrust_max, a_nat).duration_s
+            except ValueError as exc:
+                raise RuntimeError(str(exc)) from None
         if burn_sigma_s > 0.0:
             dur += burn_sigma_s * float(rng.standard_normal())
         dur = min(max(dur, 0.0), t_max_s - t)

@@ -15,7 +15,11 @@ small-body-fixed rotating frame; m, s, m/s^2 (thrust is acceleration).
 * :class:`HoverGuidance` predicts the estimated trajectory over a frame with the
   same linear model as the filter and schedules fixed-duration burns
   t_dV = 2 |v- . v3| / T_m (Eq. 5.45) at the predicted outward crossings
-  (the §5.4.2 recommendation); :class:`SampledDeadbandLaw` is the naive
+  (the §5.4.2 recommendation). The same planner flies the IATNS sliding dead-band
+  descent (§6.6, :func:`sliding_descent_setup`): no open loop, burn axis −â₀, altitude along
+  the surface normal, target altitude sliding down at a constant rate, burns that reverse
+  the margin rate at the moving boundary (:func:`~gnc_nodes.flight.deadbands.moving_band_burn`).
+  :class:`SampledDeadbandLaw` is the naive
   sampled law of Eq. 3.5 whose late on/off timing pumps up the Jacobi
   constant (§5.4.2 (b)).
 """
@@ -24,7 +28,7 @@ from typing import List, NamedTuple, Optional
 
 import numpy as np
 
-from gnc_nodes.flight.deadbands import reflection_burn
+from gnc_nodes.flight.deadbands import moving_band_burn, reflection_burn
 from gnc_nodes.flight.linear_propagation import LinearPropagator
 from gnc_nodes.models import measurements as meas
 from gnc_nodes.models.thrust import Burn, ThrustSchedule
@@ -49,6 +53,37 @@ class HoverSetup(NamedTuple):
     gamma: float                 # dead-band half width [m]
     k_thrust: float              # T_m / ||a0||
     thrust_max: float            # T_m [m/s^2]
+    law: str = "gdts"            # "gdts" (GDTS w/OL, v3 axis) or "iatns" (no open loop, -a0_hat axis)
+
+
+def _gradient_frame(gravity, r0):
+    """Eigenvalues (alpha1, alpha2, alpha3) and vectors v1, v2, v3 of d2U/dr2 at r0 (§4.3)."""
+    alphas, vecs = np.linalg.eigh(np.asarray(gravity.gradient_matrix(r0), float))
+    g_hat = np.asarray(gravity.acceleration(r0), float)
+    g_hat = g_hat / np.linalg.norm(g_hat)
+    i3 = int(np.argmax(np.abs(vecs.T @ g_hat)))
+    v3 = vecs[:, i3] * (-1.0 if vecs[:, i3] @ g_hat > 0.0 else 1.0)    # away from the body
+    rest = [i for i in range(3) if i != i3]
+    i1, i2 = sorted(rest, key=lambda i: -alphas[i])
+    return alphas[[i1, i2, i3]], vecs[:, i1], vecs[:, i2], v3
+
+
+def sliding_descent_setup(gravity, spin_rate, shape, r0, gamma_m=2.0, k_thrust=60.0,
+                          dynamics=None):
+    """IATNS set-up at the descent start r0 [m] (Broschart §3.4.1, §6.6): no open loop,
+    altitude along ŝ = −n̂ (normal through r0), dead-band axis v3 := −â₀ (â₀ the nominal
+    acceleration direction), T_m = k ||a0||. Defaults are the §6.6.3 values. Raises ValueError
+    where IATNS is unusable (â₀ pointing away from the body)."""
+    from gnc_nodes.flight.descent import sliding_descent_setup as descent_geometry
+    if dynamics is None:
+        from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
+        dynamics = RotatingBodyDynamics(gravity, spin_rate)
+    d = descent_geometry(dynamics, shape, r0, gamma_m=gamma_m, k_thrust=k_thrust)
+    alphas, v1, v2, _ = _gradient_frame(gravity, d.r0)
+    zvs_eig, _, zvs_type = dynamics.zvs_signature(d.r0)
+    return HoverSetup(d.r0, np.zeros(3), d.a0, float(np.linalg.norm(d.a0)), alphas, v1, v2,
+                      -d.a0_hat, np.asarray(zvs_eig, float), zvs_type, d.s_hat, d.h_start,
+                      d.gamma, float(k_thrust), d.thrust_max, "iatns")
 
 
 def hover_setup(gravity, spin_rate, shape, r0, gamma_m=10.0, k_thrust=80.0, dynamics=None):
@@ -64,13 +99,7 @@ def hover_setup(gravity, spin_rate, shape, r0, gamma_m=10.0, k_thrust=80.0, dyna
     zero = np.zeros(3)
     a0 = np.asarray(dynamics.acceleration(r0, zero, zero), float)      # dU/dr - w x w x r0
     t_ol = -a0                                                         # Eq. 3.1
-    alphas, vecs = np.linalg.eigh(np.asarray(gravity.gradient_matrix(r0), float))
-    g_hat = np.asarray(gravity.acceleration(r0), float)
-    g_hat = g_hat / np.linalg.norm(g_hat)
-    i3 = int(np.argmax(np.abs(vecs.T @ g_hat)))
-    v3 = vecs[:, i3] * (-1.0 if vecs[:, i3] @ g_hat > 0.0 else 1.0)    # away from the body
-    rest = [i for i in range(3) if i != i3]
-    i1, i2 = sorted(rest, key=lambda i: -alphas[i])
+    alphas, v1, v2, v3 = _gradient_frame(gravity, r0)
     zvs_eig, _, zvs_type = dynamics.zvs_signature(r0)
     if zvs_type != BOUNDED_1D_ZVS:
         warnings.warn(f"ZVS at r0 is {zvs_type!r}: a 1-D altitude dead-band only bounds "
@@ -80,7 +109,7 @@ def hover_setup(gravity, spin_rate, shape, r0, gamma_m=10.0, k_thrust=80.0, dyna
     if not np.isfinite(h0):
         raise ValueError("altimeter boresight -v3 from r0 misses the onboard shape")
     a0_norm = float(np.linalg.norm(a0))
-    return HoverSetup(r0, t_ol, a0, a0_norm, alphas[[i1, i2, i3]], vecs[:, i1], vecs[:, i2], v3,
+    return HoverSetup(r0, t_ol, a0, a0_norm, alphas, v1, v2, v3,
                       np.asarray(zvs_eig, float), zvs_type, s_hat, float(h0), float(gamma_m),
                       float(k_thrust), float(k_thrust) * a0_norm)
 
@@ -95,6 +124,7 @@ class GuidanceStatus(NamedTuple):
     n_burns: int
     delta_v_mps: float             # commanded integral of |T| dt over the frame, open loop included
     carried_burn_s: float          # burn time clipped at the frame end, executed next frame
+    altitude_target_m: float = np.nan   # target altitude h0 at the plan start [m]
 
 
 class FramePlan(NamedTuple):
@@ -115,7 +145,10 @@ class HoverGuidance:
     min_burn_s: floor on a burn's duration [s] (0 = pure Eq. 5.45);
     prefilter_pad_m: safety pad [m] of the linear altitude prefilter that skips exact ray
     casts for samples certainly inside the band (None: ray-cast every sample);
-    dynamics: RotatingBodyDynamics (built if None).
+    dynamics: RotatingBodyDynamics (built if None);
+    setup: a prepared :class:`HoverSetup` (e.g. :func:`sliding_descent_setup`) instead of the
+    GDTS set-up at r0; descent_rate_m_s: the target altitude slides down as
+    h0(t) = setup.h0 − rate (t − t_ref_s) (0: hovering).
 
     Burns clipped at a frame end are carried over: the remainder is commanded
     from the start of the next planned frame, and no new crossing is searched
@@ -124,11 +157,16 @@ class HoverGuidance:
 
     def __init__(self, gravity, spin_rate, shape, r0, gamma_m=10.0, k_thrust=80.0,
                  sample_dt=0.5, min_burn_s=0.0, max_burns_per_frame=20, prefilter_pad_m=0.5,
-                 dynamics=None):
+                 dynamics=None, setup: Optional[HoverSetup] = None, descent_rate_m_s=0.0,
+                 t_ref_s=0.0):
         if dynamics is None:
             from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
             dynamics = RotatingBodyDynamics(gravity, spin_rate)
-        self.setup = hover_setup(gravity, spin_rate, shape, r0, gamma_m, k_thrust, dynamics)
+        self.setup = setup if setup is not None else hover_setup(
+            gravity, spin_rate, shape, r0, gamma_m, k_thrust, dynamics)
+        self.dynamics = dynamics
+        self.descent_rate = float(descent_rate_m_s)
+        self.t_ref = float(t_ref_s)
         self.shape = shape
         self.sample_dt = float(sample_dt)
         self.min_burn_s = float(min_burn_s)
@@ -142,12 +180,16 @@ class HoverGuidance:
     def zvs_type(self):
         return self.setup.zvs_type
 
+    def target_altitude(self, t):
+        """h0(t) [m]: setup.h0 while hovering, sliding down at descent_rate during a descent."""
+        return self.setup.h0 - self.descent_rate * (np.asarray(t, float) - self.t_ref)
+
     def altitude(self, r):
         """Altitude along s_hat on the onboard shape [m], (3,) or (N, 3) positions."""
         return meas.altimeter_range(self.shape, r, self.setup.s_hat)
 
     # ------------------------------------------------------------------ planning
-    def _sampled_altitudes(self, states):
+    def _sampled_altitudes(self, states, h0):
         """Altitude h (N,) and surface normal (N, 3) along s_hat for sampled states (N, 6).
 
         With ``prefilter_pad_m`` set, exact (vectorised) ray casts are made only where the
@@ -167,7 +209,7 @@ class HoverGuidance:
         h = h_start + dr @ meas.altimeter_jacobian(h_start, n_start, su.s_hat)
         n = np.tile(n_start, (len(r), 1))
         pad = self.prefilter_pad_m + np.sqrt(np.einsum("ij,ij->i", dr, dr))
-        need = np.abs(h - su.h0) >= su.gamma - pad
+        need = np.abs(h - h0) >= su.gamma - pad
         need[:-1] |= need[1:]
         need[0] = False
         h[0] = h_start
@@ -179,9 +221,10 @@ class HoverGuidance:
     def _first_crossing(self, times, states):
         """Index and refined time of the first outward dead-band crossing among sampled states."""
         su = self.setup
-        h, n = self._sampled_altitudes(states)
-        dh = h - su.h0
-        hdot = meas.altitude_rate(states[:, 3:], n, su.s_hat)
+        h0 = self.target_altitude(times)
+        h, n = self._sampled_altitudes(states, h0)
+        dh = h - h0
+        hdot = meas.altitude_rate(states[:, 3:], n, su.s_hat) + self.descent_rate  # d(h - h0)/dt
         outside = np.abs(dh) >= su.gamma
         outward = dh * hdot > 0.0
         hits = np.flatnonzero(outside & outward)
@@ -252,12 +295,17 @@ class HoverGuidance:
                 break
             x_c = states[0] if i == 0 else self.prop.step(states[i - 1], t_c - times[i - 1],
                                                           sched.acc_at(times[i - 1]), cache=False)
-            h_c = float(self.altitude(x_c[:3]))
+            h_c, n_c = meas.altimeter_range_normal(self.shape, x_c[:3], su.s_hat)
+            h_c = float(h_c)
             if not np.isfinite(h_c):
                 break
-            side = np.sign(h_c - su.h0)
-            v_n = float(x_c[3:] @ su.v3)
-            if side * v_n <= 0.0:
+            side = np.sign(h_c - float(self.target_altitude(t_c)))
+            if su.law == "iatns":        # margin m = side (h - h0) - gamma and its rate
+                grad_m = side * meas.altimeter_jacobian(h_c, n_c, su.s_hat)
+                outward_rate = float(grad_m @ x_c[3:]) + side * self.descent_rate
+            else:
+                outward_rate = side * float(x_c[3:] @ su.v3)
+            if outward_rate <= 0.0:
                 # Altitude rises only through topography while the v3 component already points
                 # back toward the band: a reflecting burn would push the wrong way. Skip ahead.
                 j = max(i, 1)
@@ -267,8 +315,13 @@ class HoverGuidance:
                 continue
             if np.isnan(crossing_time):
                 crossing_time = float(t_c)
-            burn = reflection_burn(t_c, x_c[3:], side * su.v3, su.thrust_max,
-                                   self.min_burn_s)                            # Eq. 5.45
+            if su.law == "iatns":
+                a_nat = self.dynamics.acceleration(x_c[:3], x_c[3:], None)
+                burn = moving_band_burn(t_c, outward_rate, grad_m, side * su.v3, su.thrust_max,
+                                        a_nat, self.min_burn_s)
+            else:
+                burn = reflection_burn(t_c, x_c[3:], side * su.v3, su.thrust_max,
+                                       self.min_burn_s)                        # Eq. 5.45
             dur, acc = burn.duration_s, burn.acc
             if t_c + dur > t_end:
                 self._carry = Burn(t_end, t_c + dur - t_end, acc)
@@ -282,8 +335,10 @@ class HoverGuidance:
             t_from = t_c + dur
 
         self._committed = ThrustSchedule(su.open_loop_acc, burns)
-        status = GuidanceStatus(su.zvs_type, alt_est, alt_sigma, alt_est - su.h0, crossing_time,
-                                len(burns), self._committed.delta_v(t_start, t_end), carried)
+        h0_start = float(self.target_altitude(t_start))
+        status = GuidanceStatus(su.zvs_type, alt_est, alt_sigma, alt_est - h0_start, crossing_time,
+                                len(burns), self._committed.delta_v(t_start, t_end), carried,
+                                h0_start)
         return FramePlan(float(t_start), float(t_end), su.open_loop_acc.copy(), burns, status)
 
 

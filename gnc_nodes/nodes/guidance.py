@@ -1,18 +1,21 @@
-"""guidance: GDTS hovering with open-loop cancellation and an altitude dead-band
-(Broschart 2006 §4.3), with fixed-duration burns computed at the predicted crossing
-(Eq. 5.45). After the estimate of frame k it publishes the thrust command for frame k+1.
-See docs/nodes.md.
+"""guidance: body-fixed hovering and descent (Broschart 2006).
+
+Modes: ``gdts_hover`` — GDTS with open-loop cancellation and an altitude dead-band (§4.3),
+fixed-duration burns at the predicted crossing (Eq. 5.45); ``sliding_descent`` — IATNS
+(no open loop) with a dead-band whose target altitude slides down linearly until touchdown
+(§6.6), burns reversing the margin rate at the moving boundary. After the estimate of
+frame k it publishes the thrust command for frame k+1. See docs/nodes.md.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from gnc_msgs.msg import GuidanceStatus, NavEstimate, ThrustBurn, ThrustCommand
-from gnc_nodes.flight.hover_guidance import HoverGuidance
+from gnc_nodes.flight.hover_guidance import HoverGuidance, sliding_descent_setup
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector
 
-MODES = ("gdts_hover",)
+MODES = ("gdts_hover", "sliding_descent")
 
 
 class Guidance(LockstepNode):
@@ -25,6 +28,8 @@ class Guidance(LockstepNode):
         self.declare_parameter("thrust_to_gravity_ratio", 80.0)
         self.declare_parameter("duration_s", 86400.0)
         self.declare_parameter("start_time_s", 0.0)
+        self.declare_parameter("descent_m", 50.0)
+        self.declare_parameter("descent_duration_s", 1200.0)
         r0 = declare_vector(self, "hover_point_m", [0.0, 0.0, 500.0])
         self.mode = self.get_parameter("mode").value
         if self.mode not in MODES:
@@ -32,10 +37,18 @@ class Guidance(LockstepNode):
         self.frame_length = self.get_parameter("frame_length_s").value
         self.t_final = (self.get_parameter("start_time_s").value
                         + self.get_parameter("duration_s").value)
-        self.law = HoverGuidance(body.gravity, body.spin_rate, body.shape, r0,
-                                 gamma_m=self.get_parameter("deadband_half_width_m").value,
-                                 k_thrust=self.get_parameter("thrust_to_gravity_ratio").value,
-                                 dynamics=body.dynamics)
+        gamma = self.get_parameter("deadband_half_width_m").value
+        k_thrust = self.get_parameter("thrust_to_gravity_ratio").value
+        setup, rate = None, 0.0
+        if self.mode == "sliding_descent":
+            setup = sliding_descent_setup(body.gravity, body.spin_rate, body.shape, r0, gamma,
+                                          k_thrust, body.dynamics)
+            rate = (self.get_parameter("descent_m").value
+                    / self.get_parameter("descent_duration_s").value)
+        self.law = HoverGuidance(body.gravity, body.spin_rate, body.shape, r0, gamma_m=gamma,
+                                 k_thrust=k_thrust, dynamics=body.dynamics, setup=setup,
+                                 descent_rate_m_s=rate,
+                                 t_ref_s=self.get_parameter("start_time_s").value)
         self.delta_v_total = 0.0
         self.pub_cmd = self.counted_publisher(ThrustCommand, "guidance/thrust_command")
         self.pub_status = self.counted_publisher(GuidanceStatus, "guidance/status")
@@ -74,7 +87,7 @@ class Guidance(LockstepNode):
         st.mode = self.mode
         st.zvs_type = plan.status.zvs_type
         st.altitude_estimate = float(plan.status.altitude_est_m)
-        st.altitude_target = float(self.law.setup.h0)
+        st.altitude_target = float(plan.status.altitude_target_m)
         st.deadband_half_width = float(self.law.setup.gamma)
         st.predicted_crossing_s = float(plan.status.crossing_time_s)
         st.burns_planned = int(plan.status.n_burns)

@@ -4,7 +4,9 @@ Integrates the body-fixed two-body equations of motion of a uniformly rotating s
 (Broschart 2006 Eq. 2.14) frame by frame with the thrust that guidance commanded for the
 frame (executed with errors), and publishes per frame: the Tick, the trajectory segment
 (knots for Hermite interpolation, which the sensors sample), the spacecraft state at the
-frame end (with Jacobi constant and ΔV), the body state and /clock. See docs/nodes.md.
+frame end (with Jacobi constant and ΔV), the body state and /clock. A frame that enters the
+shape is cut at the touchdown (refined to 0.1 mm), the Touchdown record is published and the
+run ends; so does an escape beyond ``escape_radius_m``. See docs/nodes.md.
 """
 from __future__ import annotations
 
@@ -13,12 +15,14 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
-from gnc_msgs.msg import BodyState, SpacecraftState, ThrustCommand, Tick, TrajectorySegment
+from gnc_msgs.msg import (BodyState, SpacecraftState, ThrustCommand, Tick, Touchdown,
+                          TrajectorySegment)
 from gnc_nodes import graph
 from gnc_nodes.models.body import radial_altitude
 from gnc_nodes.models.thrust import ThrustSchedule, command_thrust
 from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, ClockMaster, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
+from gnc_nodes.truth.contact import find_touchdown
 from gnc_nodes.truth.propagator import propagate
 from gnc_nodes.truth.thrusters import ExecutionErrors, execute
 
@@ -40,6 +44,9 @@ class TruthSim(ClockMaster):
                                       p("thrust.timing_sigma_s", 0.001))
         r0 = declare_vector(self, "initial_position_m", [0.0, 0.0, 500.0])
         v0 = declare_vector(self, "initial_velocity_m_s", [0.0, 0.0, 0.0])
+        target = p("touchdown_target_m", [float("nan")] * 3)
+        self.touchdown_target = (np.array(target, float)
+                                 if len(target) == 3 and np.all(np.isfinite(target)) else None)
         if self.frame_length_s <= 0 or self.duration_s < 0:
             raise ValueError("frame_length_s must be > 0 and duration_s >= 0")
         self.y = np.concatenate([r0, v0])
@@ -47,6 +54,7 @@ class TruthSim(ClockMaster):
         self.delta_v_total = 0.0
         self.executed = ThrustSchedule()    # thrust executed over the last frame
         self.impact = False
+        self.touchdown = None               # gnc_nodes.truth.contact.Touchdown once in contact
 
         sc = self.spacecraft
         self.pub_clock = self.counted_publisher(Clock, graph.CLOCK_TOPIC)
@@ -54,6 +62,7 @@ class TruthSim(ClockMaster):
         self.pub_body = self.counted_publisher(BodyState, "/truth/body")
         self.pub_state = self.counted_publisher(SpacecraftState, f"/{sc}/truth/state")
         self.pub_segment = self.counted_publisher(TrajectorySegment, f"/{sc}/truth/segment")
+        self.pub_touchdown = self.counted_publisher(Touchdown, f"/{sc}/truth/touchdown")
         self.commands: dict[int, ThrustCommand] = {}
         self.create_subscription(ThrustCommand, f"/{sc}/guidance/thrust_command",
                                  lambda m: self.commands.__setitem__(m.frame, m), LOCKSTEP_QOS)
@@ -114,6 +123,9 @@ class TruthSim(ClockMaster):
         body.orientation.z, body.orientation.w = float(np.sin(angle / 2)), float(np.cos(angle / 2))
         self.pub_body.publish(body)
 
+        if self.touchdown is not None and final:
+            self._publish_touchdown(stamp)
+
         clock = Clock()
         clock.clock = stamp
         self.pub_clock.publish(clock)
@@ -121,6 +133,39 @@ class TruthSim(ClockMaster):
         tick = Tick()
         tick.frame, tick.t_start_s, tick.t_end_s, tick.final = frame, t_start, t_end, final
         self.pub_tick.publish(tick)
+
+    def _cut_at_touchdown(self, knots):
+        """Knots up to the first contact with the shape (and self.touchdown), or unchanged."""
+        kt, kr, kv, ka, _ = knots
+        if not self.body.shape.contains(kr).any():
+            return knots
+        td = find_touchdown(kt, kr, kv, self.body.shape, ka, target=self.touchdown_target)
+        if td is None:  # contains() and the radial altitude disagree on a knot: end there
+            return knots
+        self.touchdown = td
+        keep = kt < td.t
+        a_td = self.body.dynamics.acceleration(td.r, td.v, self.executed.acc_at(td.t))
+        return (np.append(kt[keep], td.t), np.vstack([kr[keep], td.r]),
+                np.vstack([kv[keep], td.v]), np.vstack([ka[keep], a_td]),
+                np.concatenate([td.r, td.v]))
+
+    def _publish_touchdown(self, stamp) -> None:
+        td = self.touchdown
+        msg = Touchdown()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        msg.spacecraft = self.spacecraft
+        msg.time_s = float(td.t)
+        msg.position.x, msg.position.y, msg.position.z = (float(c) for c in td.r)
+        msg.normal.x, msg.normal.y, msg.normal.z = (float(c) for c in td.normal)
+        msg.velocity.x, msg.velocity.y, msg.velocity.z = (float(c) for c in td.v)
+        msg.normal_speed, msg.tangential_speed = float(td.v_normal), float(td.v_tangential)
+        msg.speed = float(td.speed)
+        msg.has_target = td.target is not None
+        if td.target is not None:
+            msg.target.x, msg.target.y, msg.target.z = (float(c) for c in td.target)
+        msg.miss_distance = float(td.miss_distance)
+        self.pub_touchdown.publish(msg)
 
     # --- main loop ----------------------------------------------------------------------
     def run(self) -> None:
@@ -142,12 +187,18 @@ class TruthSim(ClockMaster):
             frame += 1
             t_start = self.t
             t_end = min(t_start + self.frame_length_s, t_final)
-            knots = self._integrate_frame(t_end, self.commands.pop(frame))
-            self.t, self.y = t_end, knots[4]
+            knots = self._cut_at_touchdown(self._integrate_frame(t_end, self.commands.pop(frame)))
+            self.t, self.y = float(knots[0][-1]), knots[4]
             r = self.y[:3]
-            self.impact = bool(self.body.shape.contains(knots[1]).any())
+            self.impact = self.touchdown is not None or bool(self.body.shape.contains(knots[1]).any())
             escaped = float(np.linalg.norm(r)) > self.escape_radius_m
-            if self.impact:
+            if self.touchdown is not None:
+                td = self.touchdown
+                self.get_logger().warning(
+                    f"touchdown at t = {td.t:.2f} s: normal speed {td.v_normal * 100:.2f} cm/s, "
+                    f"tangential {td.v_tangential * 100:.2f} cm/s, miss {td.miss_distance:.2f} m: "
+                    "ending the run")
+            elif self.impact:
                 self.get_logger().warning(f"impact at t = {self.t:.1f} s: ending the run")
             if escaped:
                 self.get_logger().warning(f"escape (|r| > {self.escape_radius_m:.0f} m) at "
