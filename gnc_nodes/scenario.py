@@ -99,12 +99,16 @@ class NavFilterParams(_Strict):
 
 
 class GuidanceParams(_Strict):
-    mode: Literal["gdts_hover", "sliding_descent"] = "gdts_hover"
-    hover_point_m: Vec3                      # hover point, or the descent start point
+    mode: Literal["gdts_hover", "sliding_descent", "translation"] = "gdts_hover"
+    hover_point_m: Vec3                      # hover point, or the descent / translation start
     deadband_half_width_m: Positive = 10.0
     thrust_to_gravity_ratio: Annotated[float, Field(ge=50, le=100)] = 80.0
     descent_m: Positive = 50.0               # sliding_descent: h0 falls by this much ...
     descent_duration_s: Positive = 1200.0    # ... in this time, then keeps sliding (§6.6.3)
+    waypoints_m: list[Vec3] = []             # translation: constant-thrust legs to these points
+    leg_durations_s: list[Positive] = []     # one per way-point, multiples of frame_length_s
+    phantom_iterations: Annotated[int, Field(ge=0, le=20)] = 1   # 1 = the thesis (Eq. 6.8)
+    touchdown_target_m: Optional[Vec3] = None  # aim point for the touchdown miss (translation)
 
 
 class RecorderParams(_Strict):
@@ -214,6 +218,20 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         problems.append("nodes.nav_filter: guidance needs a navigation filter")
     if s.frame_length_s > s.duration_s:
         problems.append("frame_length_s: longer than duration_s")
+    g = s.nodes.guidance
+    if g.mode == "translation":
+        if not g.waypoints_m:
+            problems.append("nodes.guidance.waypoints_m: translation needs at least one way-point")
+        if len(g.leg_durations_s) != len(g.waypoints_m):
+            problems.append(f"nodes.guidance.leg_durations_s: {len(g.leg_durations_s)} durations "
+                            f"for {len(g.waypoints_m)} way-points")
+        for i, d in enumerate(g.leg_durations_s):
+            k = d / s.frame_length_s
+            if abs(k - round(k)) > 1e-6:
+                problems.append(f"nodes.guidance.leg_durations_s.{i}: {d} s is not a multiple of "
+                                f"frame_length_s ({s.frame_length_s} s): legs start on frame boundaries")
+    elif g.waypoints_m or g.leg_durations_s:
+        problems.append(f"nodes.guidance.waypoints_m: only for mode 'translation' (mode is '{g.mode}')")
     return problems
 
 
@@ -246,12 +264,23 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     r0 = np.array(g.hover_point_m, float)
     if body.shape.contains(r0[None, :])[0]:
         raise ScenarioError(s.name, ["nodes.guidance.hover_point_m: inside the body"])
-    try:
-        make_setup = sliding_descent_setup if g.mode == "sliding_descent" else hover_setup
-        setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
-                           g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics)
-    except ValueError as exc:
-        raise ScenarioError(s.name, [f"nodes.guidance.hover_point_m: {exc}"]) from None
+    setup = None
+    if g.mode != "translation":
+        try:
+            make_setup = sliding_descent_setup if g.mode == "sliding_descent" else hover_setup
+            setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
+                               g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics)
+        except ValueError as exc:
+            raise ScenarioError(s.name, [f"nodes.guidance.hover_point_m: {exc}"]) from None
+    else:
+        inside = body.shape.contains(np.asarray(g.waypoints_m, float))
+        bad = [f"nodes.guidance.waypoints_m.{i}: inside the body" for i in np.flatnonzero(inside)]
+        if bad:
+            raise ScenarioError(s.name, bad)
+    if g.mode == "sliding_descent":
+        touchdown_target = (setup.r0 + setup.h0 * setup.s_hat).tolist()
+    else:
+        touchdown_target = g.touchdown_target_m
 
     names = [n for n in ("truth_sim", "lidar", "navcam", "nav_filter", "guidance", "recorder")
              if getattr(s.nodes, n) is not None]
@@ -272,14 +301,16 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                            "frame_length_s": s.frame_length_s, "start_time_s": s.start_time_s,
                            "initial_position_m": r_init.tolist(),
                            "initial_velocity_m_s": v_init.tolist(),
-                           **({"touchdown_target_m": (setup.r0 + setup.h0 * setup.s_hat).tolist()}
-                              if g.mode == "sliding_descent" else {}),
+                           **({"touchdown_target_m": list(touchdown_target)}
+                              if touchdown_target is not None else {}),
                            "lockstep_nodes": lockstep,
                            "ready_nodes": [fq[n] for n in names if n != "truth_sim"]}
     if s.nodes.lidar is not None:
         lid = s.nodes.lidar.model_dump()
         if lid["boresight"] == "auto":
-            lid["boresight"] = setup.s_hat.tolist()
+            # GDTS -v3 / IATNS -n at the start; translation: towards the centre of mass
+            lid["boresight"] = (setup.s_hat if setup is not None
+                                else -r0 / np.linalg.norm(r0)).tolist()
         params["lidar"] = {**common, **bp, **lid}
     if s.nodes.navcam is not None:
         params["navcam"] = {**common, **s.nodes.navcam.model_dump()}
@@ -289,7 +320,11 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     x_est = np.concatenate([r_init, v_init]) + sigma * rng.standard_normal(6)
     params["nav_filter"] = {**common, **bp, **nf.model_dump(), "initial_state": x_est.tolist(),
                             "start_time_s": s.start_time_s}
-    params["guidance"] = {**common, **bp, **g.model_dump(), "frame_length_s": s.frame_length_s,
+    gp = g.model_dump(exclude={"waypoints_m", "leg_durations_s", "touchdown_target_m"})
+    if g.mode == "translation":
+        gp.update(waypoints_m=[float(c) for w in g.waypoints_m for c in w],
+                  leg_durations_s=[float(d) for d in g.leg_durations_s])
+    params["guidance"] = {**common, **bp, **gp, "frame_length_s": s.frame_length_s,
                           "duration_s": s.duration_s, "start_time_s": s.start_time_s}
     topics = graph.recorded_topics(names, s.spacecraft)
     params["recorder"] = {**common, **s.nodes.recorder.model_dump(),
@@ -303,9 +338,12 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
             "semi_axes_m": s.body.semi_axes_m if body.model != "polyhedron" else None,
             "shape_vertices_m": (np.asarray(body.shape.vertices).tolist()
                                  if body.model == "polyhedron" else None),
-            "nominal_acceleration_m_s2": setup.a0_norm, "altitude_target_m": setup.h0,
-            "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
-            "thrust_m_s2": setup.thrust_max, "guidance_mode": g.mode,
+            **({"nominal_acceleration_m_s2": setup.a0_norm, "altitude_target_m": setup.h0,
+                "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
+                "thrust_m_s2": setup.thrust_max} if setup is not None else {}),
+            "guidance_mode": g.mode,
+            "waypoints_m": [list(w) for w in g.waypoints_m],
+            "leg_end_times_s": (s.start_time_s + np.cumsum(g.leg_durations_s)).tolist(),
             "descent_rate_m_s": (g.descent_m / g.descent_duration_s
                                  if g.mode == "sliding_descent" else 0.0),
             "resonance_radius_m": float((body.gm / body.spin_rate**2) ** (1 / 3)),

@@ -23,11 +23,39 @@ def _demo() -> dict:
 
 def test_shipped_scenarios_are_valid():
     names = sorted(p.name for p in SCENARIOS.glob("*.yaml"))
-    assert {"hover_demo.yaml", "itokawa_hover.yaml", "oblate_hover.yaml"} <= set(names)
+    assert {"hover_demo.yaml", "itokawa_hover.yaml", "oblate_hover.yaml",
+            "itokawa_sliding_descent.yaml", "itokawa_translation.yaml"} <= set(names)
     for name in names:
         scenario, base = load_scenario(SCENARIOS / name)
         info = expand(scenario, base).info
-        assert info["zvs_type"] == "+,+,-"  # a 1-D dead-band bounds only +,+,- (Table 4.1)
+        if info["guidance_mode"] == "gdts_hover":
+            assert info["zvs_type"] == "+,+,-"  # a 1-D dead-band bounds only +,+,- (Table 4.1)
+
+
+def _translation() -> dict:
+    data = yaml.safe_load((SCENARIOS / "itokawa_translation.yaml").read_text())
+    data["body"] = {"model": "ellipsoid", "semi_axes_m": [267.5, 147.0, 104.5]}  # no shape file
+    return data
+
+
+def test_translation_legs_are_checked(tmp_path):
+    """Leg durations must match the way-points and fall on frame boundaries; way-points outside."""
+    data = _translation()
+    data["nodes"]["guidance"]["leg_durations_s"] = [1200.0, 1230.0, 60.0]
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_write(tmp_path, data))
+    text = str(err.value)
+    assert "nodes.guidance.leg_durations_s: 3 durations for 2 way-points" in text
+    assert "nodes.guidance.leg_durations_s.1: 1230.0 s is not a multiple of frame_length_s" in text
+    data = _translation()
+    data["nodes"]["guidance"]["waypoints_m"][1] = [10.0, 0.0, 0.0]
+    scenario, base = load_scenario(_write(tmp_path, data))
+    with pytest.raises(ScenarioError, match=r"waypoints_m.1: inside the body"):
+        expand(scenario, base)
+    data = _demo()
+    data["nodes"]["guidance"]["waypoints_m"] = [[400.0, 0.0, 0.0]]
+    with pytest.raises(ScenarioError, match="only for mode 'translation'"):
+        load_scenario(_write(tmp_path, data))
 
 
 def test_every_problem_is_reported_with_its_path(tmp_path):

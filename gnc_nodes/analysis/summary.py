@@ -351,6 +351,22 @@ def _events(run, info) -> dict:
     return out
 
 
+def _translation(run, info) -> dict | None:
+    """Arrival at each way-point of a translation (scenario_info waypoints_m, leg_end_times_s):
+    truth position miss |r(t_k) − w_k| [m] and velocity at the leg end; None for other runs."""
+    wps, ends = info.get("waypoints_m") or [], info.get("leg_end_times_s") or []
+    if not wps:
+        return None
+    tr, legs = run.truth, []
+    for k, (w, t_k) in enumerate(zip(wps, ends)):
+        i = int(np.argmin(np.abs(tr.t - t_k))) if len(tr) else -1
+        reached = i >= 0 and abs(float(tr.t[i]) - t_k) < 1e-6
+        legs.append({"waypoint_m": list(w), "arrival_time_s": float(t_k),
+                     "miss_m": float(np.linalg.norm(tr.r[i] - np.asarray(w))) if reached else None,
+                     "arrival_velocity_m_s": tr.v[i].tolist() if reached else None})
+    return {"legs": legs}
+
+
 def _recording(run) -> dict:
     """Bag completeness: nodes' final published counts (Ack) against recorded counts."""
     missing = {}
@@ -389,6 +405,9 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
         "events": _events(run, info),
         "recording": _recording(run),
     }
+    translation = _translation(run, info)
+    if translation is not None:
+        sections["translation"] = translation
     tm, dv, est, ev = (sections[k] for k in ("timing", "delta_v", "estimation", "events"))
     headline = {  # flat copies of the key figures, for tables and the CLI
         "sim_duration_s": tm["sim_duration_s"], "wall_time_s": tm["wall_time_s"],

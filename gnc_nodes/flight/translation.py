@@ -54,7 +54,7 @@ __all__ = [
     "transfer_matrices", "linear_path", "constant_thrust", "constant_thrust_eq62",
     "linearization_error", "phantom_target_translation", "free_drop_initial_state",
     "free_drop_from_velocity", "TranslationSolution", "PathError", "Leg", "plan_waypoints",
-    "legs_schedule",
+    "legs_schedule", "WaypointGuidance",
 ]
 
 DEFAULT_STEPS = 48
@@ -336,3 +336,58 @@ def plan_waypoints(dynamics, r0, v0, waypoints: Sequence, durations_s: Sequence[
 def legs_schedule(legs: Sequence[Leg], open_loop_acc=None) -> ThrustSchedule:
     """ThrustSchedule whose burns are the legs' constant-thrust arcs (open loop default 0)."""
     return ThrustSchedule(open_loop_acc, [leg.burn for leg in legs])
+
+
+class WaypointGuidance:
+    """Frame planner for chained constant-thrust legs (§6.3; §7.3: "chain short constant-thrust
+    legs between way-points and re-solve with the latest state estimate").
+
+    dynamics: on-board :class:`~gnc_nodes.models.rotating_frame.RotatingBodyDynamics`;
+    waypoints (K, 3) [m]; durations_s (K,) [s]; t_start_s [s] start of the first leg;
+    iterations: phantom-target iterations per leg (1 = the thesis, Eq. 6.8). Each leg is solved
+    when the first frame inside it is planned, from the estimate at that frame's start and for
+    the leg's remaining time; after the last leg the thrust is zero (coast / free drop).
+    """
+
+    def __init__(self, dynamics, waypoints, durations_s, t_start_s=0.0, iterations=1,
+                 n_steps=DEFAULT_STEPS):
+        self.dynamics = dynamics
+        self.waypoints = np.asarray(waypoints, float).reshape(-1, 3)
+        self.durations = np.asarray(durations_s, float).reshape(-1)
+        if len(self.durations) != len(self.waypoints) or not len(self.waypoints):
+            raise ValueError("need one leg duration per way-point (at least one way-point)")
+        if np.any(self.durations <= 0):
+            raise ValueError("leg durations must be > 0")
+        self.leg_start = float(t_start_s) + np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+        self.leg_end = self.leg_start + self.durations
+        self.iterations = int(iterations)
+        self.n_steps = int(n_steps)
+        self.solutions: dict[int, TranslationSolution] = {}
+
+    def leg_index(self, t):
+        """Index of the leg flying at time t [s], or None before the first / after the last."""
+        i = int(np.searchsorted(self.leg_end, float(t) + 1e-9, side="right"))
+        if i >= len(self.waypoints) or t < self.leg_start[0] - 1e-9:
+            return None
+        return i
+
+    def plan_frame(self, t_start, t_end, x_est) -> List[Burn]:
+        """Constant-thrust arcs [Burn] over [t_start, t_end] [s] from the estimate x_est (6,)
+        at t_start. A leg not yet solved is solved now, from x_est, for its remaining time; it
+        must therefore start at t_start or earlier (ValueError otherwise: leg boundaries fall
+        on frame boundaries, which the scenario validation enforces)."""
+        burns: List[Burn] = []
+        x = np.asarray(x_est, float).reshape(6)
+        for i in range(len(self.waypoints)):
+            lo, hi = max(self.leg_start[i], t_start), min(self.leg_end[i], t_end)
+            if hi - lo <= 1e-9:
+                continue
+            if i not in self.solutions:
+                if lo > t_start + 1e-6:
+                    raise ValueError(f"leg {i} starts inside a frame (t = {lo:.3f} s): leg "
+                                     "boundaries must fall on frame boundaries")
+                self.solutions[i] = phantom_target_translation(
+                    self.dynamics, x[:3], x[3:], self.waypoints[i], self.leg_end[i] - t_start,
+                    iterations=self.iterations, n_steps=self.n_steps)
+            burns.append(Burn(float(lo), float(hi - lo), self.solutions[i].thrust))
+        return burns

@@ -3,7 +3,9 @@
 Modes: ``gdts_hover`` — GDTS with open-loop cancellation and an altitude dead-band (§4.3),
 fixed-duration burns at the predicted crossing (Eq. 5.45); ``sliding_descent`` — IATNS
 (no open loop) with a dead-band whose target altitude slides down linearly until touchdown
-(§6.6), burns reversing the margin rate at the moving boundary. After the estimate of
+(§6.6), burns reversing the margin rate at the moving boundary; ``translation`` — chained
+constant-thrust legs to way-points, each solved with the phantom-target correction from the
+latest estimate at its start (§6.3, §7.3), then coasting (free drop). After the estimate of
 frame k it publishes the thrust command for frame k+1. See docs/nodes.md.
 """
 from __future__ import annotations
@@ -12,10 +14,11 @@ import numpy as np
 
 from gnc_msgs.msg import GuidanceStatus, NavEstimate, ThrustBurn, ThrustCommand
 from gnc_nodes.flight.hover_guidance import HoverGuidance, sliding_descent_setup
+from gnc_nodes.flight.translation import WaypointGuidance
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector
 
-MODES = ("gdts_hover", "sliding_descent")
+MODES = ("gdts_hover", "sliding_descent", "translation")
 
 
 class Guidance(LockstepNode):
@@ -30,6 +33,9 @@ class Guidance(LockstepNode):
         self.declare_parameter("start_time_s", 0.0)
         self.declare_parameter("descent_m", 50.0)
         self.declare_parameter("descent_duration_s", 1200.0)
+        self.declare_parameter("waypoints_m", [0.0])          # translation: x1,y1,z1,x2,...
+        self.declare_parameter("leg_durations_s", [0.0])
+        self.declare_parameter("phantom_iterations", 1)
         r0 = declare_vector(self, "hover_point_m", [0.0, 0.0, 500.0])
         self.mode = self.get_parameter("mode").value
         if self.mode not in MODES:
@@ -40,6 +46,19 @@ class Guidance(LockstepNode):
         gamma = self.get_parameter("deadband_half_width_m").value
         k_thrust = self.get_parameter("thrust_to_gravity_ratio").value
         setup, rate = None, 0.0
+        self.waypoints = None
+        if self.mode == "translation":
+            wps = np.asarray(self.get_parameter("waypoints_m").value, float)
+            if wps.size == 0 or wps.size % 3:
+                raise ValueError("waypoints_m: expected x, y, z per way-point")
+            self.waypoints = WaypointGuidance(
+                body.dynamics, wps.reshape(-1, 3), self.get_parameter("leg_durations_s").value,
+                t_start_s=self.get_parameter("start_time_s").value,
+                iterations=self.get_parameter("phantom_iterations").value)
+            self.law = None
+            self.delta_v_total = 0.0
+            self._make_interfaces()
+            return
         if self.mode == "sliding_descent":
             setup = sliding_descent_setup(body.gravity, body.spin_rate, body.shape, r0, gamma,
                                           k_thrust, body.dynamics)
@@ -50,6 +69,9 @@ class Guidance(LockstepNode):
                                  descent_rate_m_s=rate,
                                  t_ref_s=self.get_parameter("start_time_s").value)
         self.delta_v_total = 0.0
+        self._make_interfaces()
+
+    def _make_interfaces(self) -> None:
         self.pub_cmd = self.counted_publisher(ThrustCommand, "guidance/thrust_command")
         self.pub_status = self.counted_publisher(GuidanceStatus, "guidance/status")
         self.add_input("estimate", NavEstimate, "nav/estimate")
@@ -62,25 +84,13 @@ class Guidance(LockstepNode):
         P = np.frombuffer(est.covariance, dtype=np.float64).reshape(6, 6)
         t_start = tick.t_end_s
         t_end = min(t_start + self.frame_length, self.t_final)
+        if self.waypoints is not None:
+            self._translation_frame(tick, x, t_start, t_end)
+            return
         plan = self.law.plan_frame(t_start, t_end, x, P)
         self.delta_v_total += plan.status.delta_v_mps
 
-        cmd = ThrustCommand()
-        stamp_from_seconds(cmd.header.stamp, t_start)
-        cmd.header.frame_id = self.frame_id
-        cmd.frame = tick.frame + 1
-        cmd.t_start_s, cmd.t_end_s = t_start, t_end
-        ol = cmd.open_loop_acceleration
-        ol.x, ol.y, ol.z = (float(c) for c in plan.open_loop_acc)
-        burns = []
-        for b in plan.burns:
-            m = ThrustBurn()
-            m.start_time_s, m.duration_s = float(b.start_s), float(b.duration_s)
-            m.acceleration.x, m.acceleration.y, m.acceleration.z = (float(c) for c in b.acc)
-            burns.append(m)
-        cmd.burns = burns
-        self.pub_cmd.publish(cmd)
-
+        cmd = self._publish_command(tick, t_start, t_end, plan.open_loop_acc, plan.burns)
         st = GuidanceStatus()
         st.header = cmd.header
         st.frame = cmd.frame
@@ -91,6 +101,40 @@ class Guidance(LockstepNode):
         st.deadband_half_width = float(self.law.setup.gamma)
         st.predicted_crossing_s = float(plan.status.crossing_time_s)
         st.burns_planned = int(plan.status.n_burns)
+        st.delta_v_commanded_total = float(self.delta_v_total)
+        self.pub_status.publish(st)
+
+    def _publish_command(self, tick, t_start, t_end, open_loop_acc, burns) -> ThrustCommand:
+        cmd = ThrustCommand()
+        stamp_from_seconds(cmd.header.stamp, t_start)
+        cmd.header.frame_id = self.frame_id
+        cmd.frame = tick.frame + 1
+        cmd.t_start_s, cmd.t_end_s = t_start, t_end
+        ol = cmd.open_loop_acceleration
+        ol.x, ol.y, ol.z = (float(c) for c in open_loop_acc)
+        msgs = []
+        for b in burns:
+            m = ThrustBurn()
+            m.start_time_s, m.duration_s = float(b.start_s), float(b.duration_s)
+            m.acceleration.x, m.acceleration.y, m.acceleration.z = (float(c) for c in b.acc)
+            msgs.append(m)
+        cmd.burns = msgs
+        self.pub_cmd.publish(cmd)
+        return cmd
+
+    def _translation_frame(self, tick, x, t_start, t_end) -> None:
+        burns = self.waypoints.plan_frame(t_start, t_end, x)
+        self.delta_v_total += sum(float(np.linalg.norm(b.acc)) * b.duration_s for b in burns)
+        cmd = self._publish_command(tick, t_start, t_end, np.zeros(3), burns)
+        st = GuidanceStatus()
+        st.header = cmd.header
+        st.frame = cmd.frame
+        st.mode = self.mode
+        st.zvs_type = ""
+        nan = float("nan")
+        st.altitude_estimate = st.altitude_target = st.deadband_half_width = nan
+        st.predicted_crossing_s = nan
+        st.burns_planned = len(burns)
         st.delta_v_commanded_total = float(self.delta_v_total)
         self.pub_status.publish(st)
 
