@@ -1,0 +1,55 @@
+# Detailed Eros descent (Broschart 2006 §6.5; notes §5.5, §6C item 22), NEAR-like final phase:
+# a 40 min constant-thrust leg (phantom-target corrected, Eqs. 6.2-6.8) from 2.25 km altitude
+# (lat -35 deg, lon 82 deg) with 3 m/s retrograde body-fixed velocity to a way-point 156 m above
+# (lat -30 deg, lon 60 deg), then a free drop to the surface; the run ends at touchdown near the
+# aim point (lat -29.345 deg, lon 61.123 deg, near Himeros). Positions are radial
+# (geocentric latitude / longitude, altitude along the radius) on the 1474-vertex Eros model
+# (the thesis used an 809-vertex model, which is not available); "retrograde" is read as
+# -3 m/s along z x r_hat (against the spin). Execution errors are off (the thesis's nominal
+# case); the filter starts 1 m / 1 mm/s from the truth.
+#   gnc run scenarios/eros_descent.yaml --set body.shape_file=/path/to/eros_1474.obj
+name: eros_descent
+description: Constant-thrust leg and free drop to touchdown at Eros (Broschart §6.5)
+seed: 7
+duration_s: 3600.0           # ends at touchdown (about 2530 s)
+frame_length_s: 60.0
+spacecraft: sc1
+frame_id: eros_fixed
+body:
+  name: eros
+  model: polyhedron
+  shape_file: ../../shared/data/shapes/eros_1474.obj
+  density_kg_m3: 2670.0
+  spin_period_s: 18972.0     # 5.27 h
+initial_state:
+  offset_m: [0.0, 0.0, 0.0]
+  velocity_m_s: [2.9708, -0.41752, 0.0]   # 3 m/s retrograde (body-fixed)
+score_after_s: 600.0
+nodes:
+  truth_sim:
+    thrust.magnitude_sigma: 0.0
+    thrust.pointing_sigma_rad: 0.0
+    thrust.timing_sigma_s: 0.0
+    escape_radius_m: 100000.0
+  lidar:
+    rate_hz: 1.0
+    sigma_m: 1.0
+    max_range_m: 10000.0
+    boresight: auto                    # towards the centre of mass from the start point
+  navcam:
+    rate_hz: 0.1
+    sigma_rad: 0.001
+  nav_filter:
+    filter_type: ekf
+    sensors: [lidar, navcam]
+    accel_noise_psd: 1.0e-12
+    gate_sigma: 5.0
+    initial_sigma: [1.0, 1.0, 1.0, 0.001, 0.001, 0.001]
+  guidance:
+    mode: translation
+    hover_point_m: [970.84, 6907.87, -4884.48]   # start: 2.25 km above (-35 deg, 82 deg)
+    waypoints_m: [[3039.6, 5264.75, -3509.83]]   # 156 m above (-30 deg, 60 deg)
+    leg_durations_s: [2400.0]                    # 40 min, then free drop
+    phantom_iterations: 1
+    touchdown_target_m: [2858.13, 5182.4, -3327.3]
+  recorder: {}
