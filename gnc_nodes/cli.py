@@ -89,13 +89,15 @@ def _print_summary(run_dir: Path, summary: dict) -> None:
 
 ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point",
             "descent-covariance": "gnc_nodes.analysis.covariance_maps"}
+REPRODUCTIONS = {"apophis-filters": "gnc_nodes.experiments.apophis_filters"}
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if len(argv) >= 2 and argv[0] == "analyze" and argv[1] in ANALYSES:
-        import importlib
-        return importlib.import_module(ANALYSES[argv[1]]).main(argv[2:])
+    for verb, table in (("analyze", ANALYSES), ("reproduce", REPRODUCTIONS)):
+        if len(argv) >= 2 and argv[0] == verb and argv[1] in table:
+            import importlib
+            return importlib.import_module(table[argv[1]]).main(argv[2:])
     parser = argparse.ArgumentParser(prog="gnc", description="Small-body GNC emulation on ROS 2")
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", help="run a scenario graph and record it")
@@ -136,6 +138,11 @@ def main(argv=None) -> int:
                       help="hover-point: ZVS type, dead-band dimension, R_r, Pi, P, ideal cost, "
                            "thrust level at a position; descent-covariance: linear-covariance "
                            "sigma maps of radial descents (gnc analyze <analysis> --help)")
+    p_repro = sub.add_parser("reproduce", help="published-result reproductions: "
+                             + ", ".join(REPRODUCTIONS))
+    p_repro.add_argument("experiment", choices=sorted(REPRODUCTIONS),
+                         help="apophis-filters: Vetrisano (2016) Table 12 filter Monte Carlo "
+                              "(gnc reproduce <experiment> --help)")
     p_bench = sub.add_parser("bench", help="benchmarks: gravity models and the full graph")
     p_bench.add_argument("--hours", type=float, default=24.0, help="simulated hours of the "
                          "Itokawa hovering graph benchmark")
