@@ -81,6 +81,18 @@ def as_covariance(C, k: int, name: str) -> np.ndarray:
     return C
 
 
+def checked_measurement(z, model, R, gate_probability):
+    """(m, z (m,), R (m, m), NIS gate threshold or None) for one measurement; ValueError on a
+    shape mismatch (NaN values are left for the caller to reject and count)."""
+    m = int(model.m)
+    z = np.array(z, float).reshape(-1)
+    if z.shape != (m,):
+        raise ValueError(f"measurement has shape {z.shape}, model expects ({m},)")
+    R = as_covariance(R, m, "R")
+    threshold = None if gate_probability is None else gate_threshold(float(gate_probability), m)
+    return m, z, R, threshold
+
+
 def _sym(A):
     return 0.5 * (A + A.T)
 
@@ -150,12 +162,7 @@ class Estimator:
         gate. A measurement with NaN/inf is rejected with reason "invalid" and counted (a
         sensor drop-out is an event, not a programming error); a wrong shape raises ValueError.
         """
-        m = int(model.m)
-        z = np.array(z, float).reshape(-1)
-        if z.shape != (m,):
-            raise ValueError(f"measurement has shape {z.shape}, model expects ({m},)")
-        R = as_covariance(R, m, "R")
-        threshold = None if gate_probability is None else gate_threshold(float(gate_probability), m)
+        m, z, R, threshold = checked_measurement(z, model, R, gate_probability)
         if not np.all(np.isfinite(z)):
             return self._reject("invalid", m)
         nu, S, ctx = self._innovate(z, model, R)

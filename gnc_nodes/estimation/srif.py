@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from gnc_nodes.estimation.filters import (Estimator, UpdateResult, as_covariance, cholesky_lower,
-                                          gate_threshold, triangular_solve)
+                                          checked_measurement, triangular_solve)
 from gnc_nodes.estimation.process_noise import gauss_markov
 
 __all__ = ["SRIF", "BatchResult", "noise_factor"]
@@ -230,12 +230,7 @@ class SRIF(Estimator):
         """
         results, used = [], []
         for z, model, R in measurements:
-            m = int(model.m)
-            z = np.array(z, float).reshape(-1)
-            if z.shape != (m,):
-                raise ValueError(f"measurement has shape {z.shape}, model expects ({m},)")
-            R = as_covariance(R, m, "R")
-            threshold = None if gate_probability is None else gate_threshold(float(gate_probability), m)
+            m, z, R, threshold = checked_measurement(z, model, R, gate_probability)
             if not np.all(np.isfinite(z)):
                 results.append(self._reject("invalid", m))
                 continue
