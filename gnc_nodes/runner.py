@@ -15,6 +15,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -174,8 +175,12 @@ def _tick_observer(domain_id: int):
     from gnc_msgs.msg import Tick
     from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS
 
+    from rclpy.signals import SignalHandlerOptions
+
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id)
+    # run_graph handles SIGINT/SIGTERM itself (a flag checked in its loop); rclpy's handler
+    # would shut this context down and, depending on timing, swallow the Ctrl-C.
+    rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("gnc_run_progress", context=ctx)
     latest: list = []
     node.create_subscription(Tick, graph.TICK_TOPIC, latest.append, LOCKSTEP_QOS)
@@ -201,6 +206,11 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
     bar = Progress(duration_s, enabled=progress)
     t_wall0 = time.monotonic()
     recorder_done_at = None
+    stop_signals: list[int] = []
+    previous = {}
+    if threading.current_thread() is threading.main_thread():  # signal.signal's requirement
+        previous = {sig: signal.signal(sig, lambda signum, _f: stop_signals.append(signum))
+                    for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         ctx, node, executor, ticks = _tick_observer(lease.domain_id)
@@ -213,6 +223,8 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
                                         preexec_fn=_die_with_parent)
             procs.append(NodeProcess(name, fq_names[name], proc, log_path))
         while True:
+            if stop_signals:
+                raise KeyboardInterrupt
             executor.spin_once(timeout_sec=0.05)
             if ticks:
                 tick = ticks[-1]
@@ -253,6 +265,8 @@ def run_graph(node_params: dict[str, dict], fq_names: dict[str, str], run_dir: P
         result.failures.append("interrupted by the user (Ctrl-C)")
     finally:
         _stop_all(procs)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         result.wall_time_s = time.monotonic() - t_wall0
         result.node_cpu_s = {p.fq_name: p.cpu_s for p in procs}
         if node is not None:
