@@ -135,9 +135,11 @@ class TruthSim(ClockMaster):
         self.pub_tick.publish(tick)
 
     def _cut_at_touchdown(self, knots):
-        """Knots up to the first contact with the shape (and self.touchdown), or unchanged."""
+        """Knots up to the first contact with the shape (setting self.impact and
+        self.touchdown), or unchanged. One inside test per frame: this runs every frame."""
         kt, kr, kv, ka, _ = knots
-        if not self.body.shape.contains(kr).any():
+        self.impact = bool(self.body.shape.contains(kr).any())
+        if not self.impact:
             return knots
         td = find_touchdown(kt, kr, kv, self.body.shape, ka, target=self.touchdown_target)
         if td is None:  # contains() and the radial altitude disagree on a knot: end there
@@ -190,7 +192,6 @@ class TruthSim(ClockMaster):
             knots = self._cut_at_touchdown(self._integrate_frame(t_end, self.commands.pop(frame)))
             self.t, self.y = float(knots[0][-1]), knots[4]
             r = self.y[:3]
-            self.impact = self.touchdown is not None or bool(self.body.shape.contains(knots[1]).any())
             escaped = float(np.linalg.norm(r)) > self.escape_radius_m
             if self.touchdown is not None:
                 td = self.touchdown
