@@ -254,7 +254,7 @@ class ExpandedScenario(BaseModel):
 
 def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     """Derive every node's complete parameter set; raises ScenarioError on geometric problems."""
-    from gnc_nodes.flight.hover_guidance import hover_setup, sliding_descent_setup
+    from gnc_nodes.flight.hover_guidance import hover_setup, iatns_descent_setup
     from gnc_nodes.models.body import make_body
 
     bp = body_parameters(s, base_dir)
@@ -267,7 +267,7 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     setup = None
     if g.mode != "translation":
         try:
-            make_setup = sliding_descent_setup if g.mode == "sliding_descent" else hover_setup
+            make_setup = iatns_descent_setup if g.mode == "sliding_descent" else hover_setup
             setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
                                g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics)
         except ValueError as exc:

@@ -16,7 +16,7 @@ small-body-fixed rotating frame; m, s, m/s^2 (thrust is acceleration).
   same linear model as the filter and schedules fixed-duration burns
   t_dV = 2 |v- . v3| / T_m (Eq. 5.45) at the predicted outward crossings
   (the §5.4.2 recommendation). The same planner flies the IATNS sliding dead-band
-  descent (§6.6, :func:`sliding_descent_setup`): no open loop, burn axis −â₀, altitude along
+  descent (§6.6, :func:`iatns_descent_setup`): no open loop, burn axis −â₀, altitude along
   the surface normal, target altitude sliding down at a constant rate, burns that reverse
   the margin rate at the moving boundary (:func:`~gnc_nodes.flight.deadbands.moving_band_burn`).
   :class:`SampledDeadbandLaw` is the naive
@@ -68,12 +68,14 @@ def _gradient_frame(gravity, r0):
     return alphas[[i1, i2, i3]], vecs[:, i1], vecs[:, i2], v3
 
 
-def sliding_descent_setup(gravity, spin_rate, shape, r0, gamma_m=2.0, k_thrust=60.0,
+def iatns_descent_setup(gravity, spin_rate, shape, r0, gamma_m=2.0, k_thrust=60.0,
                           dynamics=None):
     """IATNS set-up at the descent start r0 [m] (Broschart §3.4.1, §6.6): no open loop,
     altitude along ŝ = −n̂ (normal through r0), dead-band axis v3 := −â₀ (â₀ the nominal
-    acceleration direction), T_m = k ||a0||. Defaults are the §6.6.3 values. Raises ValueError
-    where IATNS is unusable (â₀ pointing away from the body)."""
+    acceleration direction), T_m = k ||a0||, as a :class:`HoverSetup` for :class:`HoverGuidance`;
+    the geometry comes from :func:`gnc_nodes.flight.descent.sliding_descent_setup`. Defaults
+    are the §6.6.3 values. Raises ValueError where IATNS is unusable (â₀ pointing away from
+    the body)."""
     from gnc_nodes.flight.descent import sliding_descent_setup as descent_geometry
     if dynamics is None:
         from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
@@ -146,7 +148,7 @@ class HoverGuidance:
     prefilter_pad_m: safety pad [m] of the linear altitude prefilter that skips exact ray
     casts for samples certainly inside the band (None: ray-cast every sample);
     dynamics: RotatingBodyDynamics (built if None);
-    setup: a prepared :class:`HoverSetup` (e.g. :func:`sliding_descent_setup`) instead of the
+    setup: a prepared :class:`HoverSetup` (e.g. :func:`iatns_descent_setup`) instead of the
     GDTS set-up at r0; descent_rate_m_s: the target altitude slides down as
     h0(t) = setup.h0 − rate (t − t_ref_s) (0: hovering).
 

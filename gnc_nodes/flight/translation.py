@@ -364,13 +364,6 @@ class WaypointGuidance:
         self.n_steps = int(n_steps)
         self.solutions: dict[int, TranslationSolution] = {}
 
-    def leg_index(self, t):
-        """Index of the leg flying at time t [s], or None before the first / after the last."""
-        i = int(np.searchsorted(self.leg_end, float(t) + 1e-9, side="right"))
-        if i >= len(self.waypoints) or t < self.leg_start[0] - 1e-9:
-            return None
-        return i
-
     def plan_frame(self, t_start, t_end, x_est) -> List[Burn]:
         """Constant-thrust arcs [Burn] over [t_start, t_end] [s] from the estimate x_est (6,)
         at t_start. A leg not yet solved is solved now, from x_est, for its remaining time; it

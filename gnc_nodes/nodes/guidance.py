@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from gnc_msgs.msg import GuidanceStatus, NavEstimate, ThrustBurn, ThrustCommand
-from gnc_nodes.flight.hover_guidance import HoverGuidance, sliding_descent_setup
+from gnc_nodes.flight.hover_guidance import HoverGuidance, iatns_descent_setup
 from gnc_nodes.flight.translation import WaypointGuidance
+from gnc_nodes.models.thrust import ThrustSchedule
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector
 
@@ -45,33 +46,26 @@ class Guidance(LockstepNode):
                         + self.get_parameter("duration_s").value)
         gamma = self.get_parameter("deadband_half_width_m").value
         k_thrust = self.get_parameter("thrust_to_gravity_ratio").value
-        setup, rate = None, 0.0
-        self.waypoints = None
+        t0 = self.get_parameter("start_time_s").value
+        self.law = self.waypoints = None
         if self.mode == "translation":
             wps = np.asarray(self.get_parameter("waypoints_m").value, float)
             if wps.size == 0 or wps.size % 3:
                 raise ValueError("waypoints_m: expected x, y, z per way-point")
             self.waypoints = WaypointGuidance(
                 body.dynamics, wps.reshape(-1, 3), self.get_parameter("leg_durations_s").value,
-                t_start_s=self.get_parameter("start_time_s").value,
-                iterations=self.get_parameter("phantom_iterations").value)
-            self.law = None
-            self.delta_v_total = 0.0
-            self._make_interfaces()
-            return
-        if self.mode == "sliding_descent":
-            setup = sliding_descent_setup(body.gravity, body.spin_rate, body.shape, r0, gamma,
-                                          k_thrust, body.dynamics)
-            rate = (self.get_parameter("descent_m").value
-                    / self.get_parameter("descent_duration_s").value)
-        self.law = HoverGuidance(body.gravity, body.spin_rate, body.shape, r0, gamma_m=gamma,
-                                 k_thrust=k_thrust, dynamics=body.dynamics, setup=setup,
-                                 descent_rate_m_s=rate,
-                                 t_ref_s=self.get_parameter("start_time_s").value)
+                t_start_s=t0, iterations=self.get_parameter("phantom_iterations").value)
+        else:
+            setup, rate = None, 0.0
+            if self.mode == "sliding_descent":
+                setup = iatns_descent_setup(body.gravity, body.spin_rate, body.shape, r0, gamma,
+                                            k_thrust, body.dynamics)
+                rate = (self.get_parameter("descent_m").value
+                        / self.get_parameter("descent_duration_s").value)
+            self.law = HoverGuidance(body.gravity, body.spin_rate, body.shape, r0, gamma_m=gamma,
+                                     k_thrust=k_thrust, dynamics=body.dynamics, setup=setup,
+                                     descent_rate_m_s=rate, t_ref_s=t0)
         self.delta_v_total = 0.0
-        self._make_interfaces()
-
-    def _make_interfaces(self) -> None:
         self.pub_cmd = self.counted_publisher(ThrustCommand, "guidance/thrust_command")
         self.pub_status = self.counted_publisher(GuidanceStatus, "guidance/status")
         self.add_input("estimate", NavEstimate, "nav/estimate")
@@ -84,24 +78,25 @@ class Guidance(LockstepNode):
         P = np.frombuffer(est.covariance, dtype=np.float64).reshape(6, 6)
         t_start = tick.t_end_s
         t_end = min(t_start + self.frame_length, self.t_final)
+        nan = float("nan")
         if self.waypoints is not None:
-            self._translation_frame(tick, x, t_start, t_end)
-            return
-        plan = self.law.plan_frame(t_start, t_end, x, P)
-        self.delta_v_total += plan.status.delta_v_mps
-
-        cmd = self._publish_command(tick, t_start, t_end, plan.open_loop_acc, plan.burns)
-        st = GuidanceStatus()
-        st.header = cmd.header
-        st.frame = cmd.frame
-        st.mode = self.mode
-        st.zvs_type = plan.status.zvs_type
-        st.altitude_estimate = float(plan.status.altitude_est_m)
-        st.altitude_target = float(plan.status.altitude_target_m)
-        st.deadband_half_width = float(self.law.setup.gamma)
-        st.predicted_crossing_s = float(plan.status.crossing_time_s)
-        st.burns_planned = int(plan.status.n_burns)
-        st.delta_v_commanded_total = float(self.delta_v_total)
+            open_loop, burns = np.zeros(3), self.waypoints.plan_frame(t_start, t_end, x)
+            self.delta_v_total += ThrustSchedule(open_loop, burns).delta_v(t_start, t_end)
+            status = dict(zvs_type="", altitude_estimate=nan, altitude_target=nan,
+                          deadband_half_width=nan, predicted_crossing_s=nan)
+        else:
+            plan = self.law.plan_frame(t_start, t_end, x, P)
+            open_loop, burns = plan.open_loop_acc, plan.burns
+            self.delta_v_total += plan.status.delta_v_mps
+            status = dict(zvs_type=plan.status.zvs_type,
+                          altitude_estimate=float(plan.status.altitude_est_m),
+                          altitude_target=float(plan.status.altitude_target_m),
+                          deadband_half_width=float(self.law.setup.gamma),
+                          predicted_crossing_s=float(plan.status.crossing_time_s))
+        cmd = self._publish_command(tick, t_start, t_end, open_loop, burns)
+        st = GuidanceStatus(header=cmd.header, frame=cmd.frame, mode=self.mode, **status,
+                            burns_planned=len(burns),
+                            delta_v_commanded_total=float(self.delta_v_total))
         self.pub_status.publish(st)
 
     def _publish_command(self, tick, t_start, t_end, open_loop_acc, burns) -> ThrustCommand:
@@ -121,22 +116,6 @@ class Guidance(LockstepNode):
         cmd.burns = msgs
         self.pub_cmd.publish(cmd)
         return cmd
-
-    def _translation_frame(self, tick, x, t_start, t_end) -> None:
-        burns = self.waypoints.plan_frame(t_start, t_end, x)
-        self.delta_v_total += sum(float(np.linalg.norm(b.acc)) * b.duration_s for b in burns)
-        cmd = self._publish_command(tick, t_start, t_end, np.zeros(3), burns)
-        st = GuidanceStatus()
-        st.header = cmd.header
-        st.frame = cmd.frame
-        st.mode = self.mode
-        st.zvs_type = ""
-        nan = float("nan")
-        st.altitude_estimate = st.altitude_target = st.deadband_half_width = nan
-        st.predicted_crossing_s = nan
-        st.burns_planned = len(burns)
-        st.delta_v_commanded_total = float(self.delta_v_total)
-        self.pub_status.publish(st)
 
 
 def main(args=None):
