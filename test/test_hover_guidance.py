@@ -1,5 +1,7 @@
 """GDTS w/OL hovering guidance with fixed-duration burns (Broschart §3.3, §4.3, §5.4.2, Eq. 5.45)."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -312,3 +314,36 @@ def test_altitude_prefilter_gives_the_same_plan_as_ray_casting_every_sample(v_mp
     assert len(plans[0].burns) >= 1
     assert [(b.start_s, b.duration_s) for b in plans[0].burns] == \
         [(b.start_s, b.duration_s) for b in plans[1].burns]
+
+
+@pytest.mark.parametrize("lat, lon", [(0.0, 0.0), (0.0, 135.0), (90.0, 0.0)])
+def test_frame_planner_flies_the_offline_sliding_descent(lat, lon):
+    """HoverGuidance with the IATNS descent set-up, planning 10 s frames from the true state,
+    lands exactly as the continuous offline loop of gnc_nodes.flight.descent (Broschart §6.6.3
+    set-up): touchdown time within 0.5 s, speed within 1e-3 relative and miss distance
+    within 1 cm (both place each burn at the exact band crossing with the same duration rule;
+    the planner's crossing comes from 0.5 s samples of the linearised prediction)."""
+    from gnc_nodes.flight import descent as ds
+    from gnc_nodes.flight.hover_guidance import iatns_descent_setup
+    from gnc_nodes.truth.contact import find_touchdown
+    from gnc_nodes.truth.propagator import propagate
+
+    dyn, shape = ds.itokawa_like_descent_body()
+    r0, _ = ds.start_above(shape, lat, lon, 50.0)
+    su = iatns_descent_setup(dyn.gravity, dyn.spin_rate, shape, r0, dynamics=dyn)
+    law = HoverGuidance(dyn.gravity, dyn.spin_rate, shape, r0, setup=su,
+                        descent_rate_m_s=50.0 / 1200.0, dynamics=dyn)
+    target = su.r0 + su.h0 * su.s_hat
+    y, t, td = np.concatenate([r0, np.zeros(3)]), 0.0, None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "beam misses the shape" once the prediction is below it
+        while t < 3000.0 and td is None:
+            plan = law.plan_frame(t, t + 10.0, y)
+            prop = propagate(dyn, t, y, t + 10.0, ThrustSchedule(plan.open_loop_acc, plan.burns))
+            td = find_touchdown(prop, shape=shape, target=target)
+            t, y = t + 10.0, prop.y1
+    ref = ds.run_sliding_descent(dyn, shape, ds.sliding_descent_setup(dyn, shape, r0)).touchdown
+    assert td is not None
+    assert td.t == pytest.approx(ref.t, abs=0.5)
+    assert td.speed == pytest.approx(ref.speed, rel=1e-3)
+    assert td.miss_distance == pytest.approx(ref.miss_distance, abs=0.01)
