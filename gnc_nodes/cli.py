@@ -153,8 +153,14 @@ def main(argv=None) -> int:
         if args.command == "validate":
             scenario, base = load_scenario(args.scenario, args.overrides, args.duration, args.seed)
             expanded = expand(scenario, base)
+            info = expanded.info
+            if info["guidance_mode"] == "translation":
+                legs = float(info["leg_end_times_s"][-1]) - scenario.start_time_s
+                what = f"{len(info['waypoints_m'])} legs over {legs:.0f} s"
+            else:
+                what = f"ZVS {info['zvs_type']}, h0 = {info['altitude_target_m']:.1f} m"
             print(f"{args.scenario}: valid ({len(expanded.node_params)} nodes, "
-                  f"ZVS {expanded.info['zvs_type']}, h0 = {expanded.info['altitude_target_m']:.1f} m)")
+                  f"{info['guidance_mode']}, {what})")
             return 0
         if args.command == "run":
             if args.params:

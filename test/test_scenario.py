@@ -116,3 +116,14 @@ def test_gnc_run_rejects_an_invalid_scenario_before_starting(tmp_path):
     assert proc.returncode == 2
     assert "nodes.navcam.sigma_rad: Input should be greater than or equal to 0" in proc.stderr
     assert not out.exists()  # nothing was started or written
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in SCENARIOS.glob("*.yaml")))
+def test_gnc_validate_accepts_every_shipped_scenario(name, capsys):
+    """`gnc validate` exits 0 and names the guidance mode for every mode's scenario."""
+    from gnc_nodes.cli import main
+    assert main(["validate", str(SCENARIOS / name)]) == 0
+    out = capsys.readouterr().out
+    assert ": valid (" in out
+    mode = yaml.safe_load((SCENARIOS / name).read_text())["nodes"]["guidance"].get("mode", "gdts_hover")
+    assert mode in out
