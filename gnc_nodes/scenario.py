@@ -344,8 +344,6 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
             "guidance_mode": g.mode,
             "waypoints_m": [list(w) for w in g.waypoints_m],
             "leg_end_times_s": (s.start_time_s + np.cumsum(g.leg_durations_s)).tolist(),
-            "descent_rate_m_s": (g.descent_m / g.descent_duration_s
-                                 if g.mode == "sliding_descent" else 0.0),
             "resonance_radius_m": float((body.gm / body.spin_rate**2) ** (1 / 3)),
             "escape_radius_m": s.nodes.truth_sim.escape_radius_m,
             "score_after_s": s.score_after_s, "spacecraft": s.spacecraft,
