@@ -153,7 +153,7 @@ def _free_drift_range_m(t_s):
     a_srp = P0 * 1.4 / 63.0 * (AU_M / a_sma) ** 2
 
     def rhs(_t, y):
-        (x, yy, z), (vx, vy, vz) = y[:3], y[3:]
+        x, z, (vx, vy, vz) = y[0], y[2], y[3:]
         return [vx, vy, vz, 2 * n * vy + 3 * n * n * x + a_srp, -2 * n * vx, -n * n * z]
 
     y0 = [-32e3, -100.0, -100.0, 1e-4, -1e-4, 1e-5]
