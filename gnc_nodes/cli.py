@@ -5,6 +5,7 @@
     gnc replay <run dir or .mcap> [--filter NAME] [--set nav_filter.param=value ...] [--params FILE] [--out DIR]
     gnc tune <run dir or .mcap> --grid param=v1,v2 [--grid ...] [--optimize param=lo:hi] [--out DIR]
     gnc analyze hover-point --scenario FILE [--position x,y,z] [--json]
+    gnc analyze stability-map --scenario FILE [--altitude-m H | --radius-m R] [--grid DEG] [--out DIR]
     gnc bench [--hours H]
 """
 from __future__ import annotations
@@ -88,7 +89,8 @@ def _print_summary(run_dir: Path, summary: dict) -> None:
 
 
 ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point",
-            "descent-covariance": "gnc_nodes.analysis.covariance_maps"}
+            "descent-covariance": "gnc_nodes.analysis.covariance_maps",
+            "stability-map": "gnc_nodes.analysis.stability_maps"}  # imported only when asked for
 REPRODUCTIONS = {"apophis-filters": "gnc_nodes.experiments.apophis_filters"}
 
 
@@ -137,7 +139,8 @@ def main(argv=None) -> int:
     p_an.add_argument("analysis", choices=sorted(ANALYSES),
                       help="hover-point: ZVS type, dead-band dimension, R_r, Pi, P, ideal cost, "
                            "thrust level at a position; descent-covariance: linear-covariance "
-                           "sigma maps of radial descents (gnc analyze <analysis> --help)")
+                           "sigma maps of radial descents; stability-map: ZVS type, dead-band "
+                           "dimension and ideal dV/day over lat/lon (gnc analyze <analysis> --help)")
     p_repro = sub.add_parser("reproduce", help="published-result reproductions: "
                              + ", ".join(REPRODUCTIONS))
     p_repro.add_argument("experiment", choices=sorted(REPRODUCTIONS),
