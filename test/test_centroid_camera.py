@@ -173,3 +173,36 @@ def test_a9_eq_5_21_range_error(case, dv_m_s, t_burn_h, expected_m):
     print(f"A9 case {case}: d = {d / 1e3:.2f} km, sigma_d = {sigma_d:.0f} m "
           f"(thesis {expected_m:.0f} m)")
     assert sigma_d == pytest.approx(expected_m, rel=0.10)
+
+
+def test_plugs_into_the_estimators():
+    """The 4-vector model in the library EKF on the 13-state equals a hand-written 3-dof
+    tangent-plane Kalman update: the r̂ residual gets exactly zero gain, so the covariances agree
+    to 1e-9 (relative to the prior σ_i σ_j); the chord and log-map residuals differ by θ³/6
+    (θ ≈ 3 mrad here), so the means agree to θ²/6 ≈ 1.5e-6 of the ~300 m correction: tolerance
+    1e-6 of the prior σ. The UKF accepts the model too (finite, symmetric posterior; σ_R shrinks)."""
+    from gnc_nodes.estimation.filters import make_estimator
+
+    rng = np.random.default_rng(3)
+    model = cc.CentroidCameraModel(cc.NARROW_CAMERA)
+    x_true = thesis_state([-20e3, 400.0, -300.0], R=246.0)
+    x0 = x_true + np.concatenate([[300.0, -50.0, 40.0], np.zeros(4), [20.0], np.zeros(5)])
+    sig = np.array([1e3, 1e2, 1e2, 1e-2, 1e-2, 1e-2, 0.5, 50.0, 1.0, 1e-4, 1e-4, 1e-4, 60.0])
+    P0 = np.diag(sig**2)
+    z = model.simulate(x_true, rng)
+    R4 = model.noise_covariance(x0)
+
+    ekf = make_estimator("ekf", x0, P0)
+    ekf.update(z, model, R4)
+    nu, H, R3 = model.tangent_update(z, x0)
+    K = P0 @ H.T @ np.linalg.inv(H @ P0 @ H.T + R3)
+    A = np.eye(13) - K @ H
+    x_hand, P_hand = x0 + K @ nu, A @ P0 @ A.T + K @ R3 @ K.T
+    assert np.all(np.abs(ekf.x - x_hand) <= 1e-6 * sig)
+    assert np.all(np.abs(ekf.P - P_hand) <= 1e-9 * np.outer(sig, sig))
+    assert np.sqrt(ekf.P[7, 7]) < sig[7]            # the size measurement informs R
+
+    ukf = make_estimator("ukf", x0, P0)
+    ukf.update(z, model, R4)
+    assert np.all(np.isfinite(ukf.P)) and np.allclose(ukf.P, ukf.P.T, rtol=0, atol=0)
+    assert np.sqrt(ukf.P[7, 7]) < sig[7]
