@@ -5,17 +5,26 @@ command and sensor batches (gnc_msgs messages, or the same messages decoded from
 mcap_ros2 — only field names are used), fuse the samples in time order (ties by sensor
 name) and predict to the frame end. The ROS node and the offline replay over a bag both
 run this class, so they give the same estimates.
+
+``filter_type`` picks the estimator: "ekf" is :class:`~gnc_nodes.flight.hover_ekf.HoverEKF`
+(the default); "ukf", "ehf" and "uhf" are the estimators of :mod:`gnc_nodes.estimation` on
+the same hovering dynamics and measurement models
+(:class:`~gnc_nodes.flight.hover_filters.HoverFilter`), with the same gating, rejection
+counts and per-update statistics.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
+from gnc_nodes.flight.hover_filters import HoverFilter
 from gnc_nodes.models.thrust import command_thrust
 
-FILTER_TYPES = ("ekf",)
+#: estimators nav_filter can run (scenario.NavFilterParams.filter_type lists the same)
+FILTER_TYPES = ("ekf", "ukf", "ehf", "uhf")
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz"]
 #: sensor node -> kind of measurement it provides to the filter
 SENSOR_KINDS = {"lidar": ALTIMETER, "navcam": OPTICAL}
@@ -85,6 +94,15 @@ class NavigatorConfig:
     initial_state: list[float] = field(default_factory=lambda: [0.0, 0.0, 500.0, 0.0, 0.0, 0.0])
     initial_sigma: list[float] = field(default_factory=lambda: [10.0, 10.0, 10.0, 0.01, 0.01, 0.01])
     start_time_s: float = 0.0
+    # Unscented transform of "ukf" / "uhf" (Vetrisano 2016 notes §2.3; library defaults:
+    # alpha = 1e-3, beta = 2, kappa = 3 - n = -3 for the 6 states).
+    ukf_alpha: float = 1.0e-3
+    ukf_beta: float = 2.0
+    ukf_kappa: float = -3.0
+    # H-infinity covariance of "ehf" / "uhf" (notes §2.8-2.9): rho_k = lambda_min / alpha_inf
+    # (default 35, notes §2.9), or a fixed rho >= 0; hinf_rho < 0 selects the adaptive rule.
+    hinf_alpha_inf: float = 35.0
+    hinf_rho: float = -1.0
 
     @classmethod
     def from_parameters(cls, params: dict) -> "NavigatorConfig":
@@ -107,6 +125,24 @@ class NavigatorConfig:
             raise ValueError("initial_state and initial_sigma need 6 elements, sigmas > 0")
         if not self.accel_noise_psd > 0 or not self.gate_sigma > 0:
             raise ValueError("accel_noise_psd and gate_sigma must be > 0")
+        if not (self.ukf_alpha > 0 and math.isfinite(self.ukf_alpha)
+                and math.isfinite(self.ukf_beta)):
+            raise ValueError(f"ukf_alpha must be > 0 and ukf_beta finite; got "
+                             f"{self.ukf_alpha!r}, {self.ukf_beta!r}")
+        if not self.ukf_kappa > -len(STATE_NAMES) or not math.isfinite(self.ukf_kappa):
+            raise ValueError(f"ukf_kappa must be > -{len(STATE_NAMES)} (n + kappa > 0); "
+                             f"got {self.ukf_kappa!r}")
+        if not self.hinf_alpha_inf > 1 or not math.isfinite(self.hinf_alpha_inf):
+            raise ValueError(f"hinf_alpha_inf must be > 1; got {self.hinf_alpha_inf!r}")
+        if not math.isfinite(self.hinf_rho):
+            raise ValueError(f"hinf_rho must be finite (< 0: adaptive); got {self.hinf_rho!r}")
+
+    def estimator_options(self) -> dict:
+        """Keyword arguments of :func:`gnc_nodes.estimation.make_estimator` for filter_type."""
+        ut = {"alpha": self.ukf_alpha, "beta": self.ukf_beta, "kappa": self.ukf_kappa}
+        hinf = {"alpha_inf": self.hinf_alpha_inf,
+                "rho": None if self.hinf_rho < 0 else self.hinf_rho}
+        return {"ekf": {}, "ukf": ut, "ehf": hinf, "uhf": {**ut, **hinf}}[self.filter_type]
 
 
 @dataclass
@@ -128,9 +164,16 @@ class FrameNavigator:
         self.config = config
         self.sensors = list(config.sensors)
         sig = np.asarray(config.initial_sigma, float)
-        self.ekf = HoverEKF(body.gravity, body.spin_rate, np.asarray(config.initial_state, float),
-                            np.diag(sig**2), config.accel_noise_psd, gate_sigma=config.gate_sigma,
-                            shape=body.shape, t0=config.start_time_s, dynamics=body.dynamics)
+        x0, P0 = np.asarray(config.initial_state, float), np.diag(sig**2)
+        if config.filter_type == "ekf":
+            self.filter = HoverEKF(body.gravity, body.spin_rate, x0, P0, config.accel_noise_psd,
+                                   gate_sigma=config.gate_sigma, shape=body.shape,
+                                   t0=config.start_time_s, dynamics=body.dynamics)
+        else:
+            self.filter = HoverFilter(config.filter_type, body.dynamics, x0, P0,
+                                      config.accel_noise_psd, shape=body.shape,
+                                      gate_sigma=config.gate_sigma, t0=config.start_time_s,
+                                      **config.estimator_options())
 
     def process_frame(self, frame: int, t_start: float, t_end: float, command, batches: dict
                       ) -> FrameEstimate:
@@ -149,13 +192,13 @@ class FrameNavigator:
         batches of the configured sensors through :func:`measurements_from_batch`, in
         ``sensors`` order. The offline replay converts a bag once and calls this per frame."""
         open_loop, burns = thrust if thrust is not None else (np.zeros(3), [])
-        self.ekf.begin_frame(t_start, t_end, open_loop, burns)
-        results = self.ekf.process_batch(measurements)
-        self.ekf.predict_to(t_end)
-        return FrameEstimate(frame, t_end, self.ekf.x, self.ekf.P, results)
+        self.filter.begin_frame(t_start, t_end, open_loop, burns)
+        results = self.filter.process_batch(measurements)
+        self.filter.predict_to(t_end)
+        return FrameEstimate(frame, t_end, self.filter.x, self.filter.P, results)
 
     def counts(self) -> dict[str, tuple[int, int, int]]:
         """Cumulative (accepted, rejected by the gate, rejected as invalid) per measurement kind."""
-        st = self.ekf.stats
+        st = self.filter.stats
         return {k: (int(st.accepted[k]), int(st.gated[k]), int(st.invalid[k]))
                 for k in (ALTIMETER, OPTICAL)}

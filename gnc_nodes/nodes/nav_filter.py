@@ -4,8 +4,9 @@ Per frame it waits for the frame's batch of every configured sensor and the thru
 that applies to the frame, fuses the measurements in time order (ties by sensor name) with
 innovation gating, and publishes a NavEstimate at the frame end with the full covariance,
 per-update NIS and cumulative accepted / rejected counts. The estimator itself is
-gnc_nodes.flight.frame_navigation.FrameNavigator (also used by the offline replay).
-See docs/nodes.md.
+gnc_nodes.flight.frame_navigation.FrameNavigator (also used by the offline replay); its
+``filter_type`` parameter selects EKF, UKF, EHF or UHF, and every NavigatorConfig field is a
+parameter of this node. See docs/nodes.md.
 """
 from __future__ import annotations
 
