@@ -84,11 +84,17 @@ class NavcamParams(_Strict):
 
 
 class NavFilterParams(_Strict):
-    filter_type: Literal["ekf"] = "ekf"
+    # the estimators of gnc_nodes.flight.frame_navigation.FILTER_TYPES (a test keeps them equal)
+    filter_type: Literal["ekf", "ukf", "ehf", "uhf"] = "ekf"
     sensors: list[Literal["lidar", "navcam"]] = ["lidar", "navcam"]
     accel_noise_psd: Positive = 1.0e-12
     gate_sigma: Positive = 5.0
     initial_sigma: Vec6 = [5.0, 5.0, 5.0, 0.002, 0.002, 0.002]
+    ukf_alpha: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 1.0e-3   # ukf, uhf
+    ukf_beta: Annotated[float, Field(allow_inf_nan=False)] = 2.0
+    ukf_kappa: Annotated[float, Field(gt=-6, allow_inf_nan=False)] = -3.0     # n + kappa > 0, n = 6
+    hinf_alpha_inf: Annotated[float, Field(gt=1, allow_inf_nan=False)] = 35.0  # ehf, uhf
+    hinf_rho: Annotated[float, Field(allow_inf_nan=False)] = -1.0             # < 0: adaptive
 
     @field_validator("initial_sigma")
     @classmethod
