@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from gnc_nodes.analysis.terminator_plots import plot_terminator_orbit_3d
 from gnc_nodes.flight import terminator_orbit as to
@@ -232,7 +233,7 @@ def test_eccentric_asteroid_orbit_e06_perihelion_start():
 
     Criteria: "escapes" = |r| exceeds 2a before the spacecraft has gone once around the x̂
     axis (measured: 0.86 revolution, at 1.3 T); "stays" = 0.5a < |r| < 1.5a all year.
-    Runtime about 10 s (436-day propagation, DOP853 rtol 1e-10).
+    Runtime about 15 s on this machine (436-day propagation, DOP853 rtol 1e-10).
     """
     dyn = chapter3_dynamics(eccentricity=0.6, rtol=1e-10, atol=1e-10)
     a_srp, frame_rate = onboard_inputs(dyn, 0.0)
@@ -255,6 +256,25 @@ def test_eccentric_asteroid_orbit_e06_perihelion_start():
     radius = np.linalg.norm(traj[:, :3], axis=1)
     assert not escaped and t_end[-1] == pytest.approx(dyn.orbit.period_s)
     assert 0.5 * a_m < radius.min() and radius.max() < 1.5 * a_m
+
+    # Figs. 3.17–3.18 over three orbits at perihelion and at aphelion: the SMA about the
+    # shifted centre R stays constant (Eq. 3.74; ±1 %); at aphelion r, R, R' agree (±0.2 %);
+    # the geometric SMA (from R', Eq. 3.68 inverted) shrinks by "about 0.13 km" (read off
+    # Fig. 3.18; asserted 50–200 m). Measured: a_R 1320.9 → 1316.5 m; geometric 1402 → 1317 m.
+    def smas(t_start):
+        window = (year >= t_start) & (year < t_start + 3 * t_orbit)
+        orbit_states = [dyn.orbit.state(t) for t in year[window]]
+        rates = [s.anomaly_rate_rad_s for s in orbit_states]
+        srp = np.mean([to.srp_acceleration(B, s.radius_m, RHO) for s in orbit_states])
+        x_mean = traj[window, 0].mean()
+        out = {name: to.osculating_elements(traj[window], MU, rates, offset_m=x0, scaled=scaled)["sma_m"].mean()
+               for name, x0, scaled in (("r", 0.0, False), ("R", x_mean, False), ("R'", x_mean, True))}
+        out["geometric"] = brentq(lambda g: to.effective_semi_major_axis(g, MU, srp) - out["R'"], 0.1 * a_m, 10 * a_m)
+        return out
+    peri, aph = smas(0.0), smas(0.5 * dyn.orbit.period_s - 1.5 * t_orbit)
+    assert aph["R"] == pytest.approx(peri["R"], rel=0.01)
+    assert aph["r"] == pytest.approx(aph["R"], rel=2e-3) and aph["R'"] == pytest.approx(aph["R"], rel=2e-3)
+    assert -200.0 < aph["geometric"] - peri["geometric"] < -50.0
 
 
 # ----------------------------------------------------------------------------- plot
