@@ -34,8 +34,9 @@ SIG_H, SIG_O = 1.0, 1e-3
 Q_PSD = 1e-13                                 # [m^2/s^3]; the truth has no process noise
 
 
-def _simulate(seed, n_frames):
-    """Truth start and frames [(frame, t0, t1, (open loop, burns), measurements, x_true(t1))]."""
+def _simulate(seed, n_frames, shape=BODY.shape):
+    """Truth start and frames [(frame, t0, t1, (open loop, burns), measurements, x_true(t1))];
+    altimeter ranges to ``shape`` (gravity: the ellipsoid's)."""
     rng = np.random.default_rng(seed)
     x = np.concatenate([R0 + [3.0, -2.0, 2.0], [5e-4, -3e-4, 2e-4]])
     x_start = x.copy()
@@ -53,7 +54,7 @@ def _simulate(seed, n_frames):
                 if a < t <= b:
                     states[t] = sol.sol(t)
             x = sol.y[:, -1]
-        h = meas.altimeter_range(BODY.shape, np.array([states[t][:3] for t in ta]), BORESIGHT)
+        h = meas.altimeter_range(shape, np.array([states[t][:3] for t in ta]), BORESIGHT)
         h = h + SIG_H * rng.standard_normal(len(ta))
         z = meas.perturb_direction(meas.optical_direction(np.array([states[t][:3] for t in to])),
                                    SIG_O, rng)
@@ -216,6 +217,24 @@ def test_rejections_mean_the_same_for_every_filter_type(filter_type):
     assert nav.counts() == {ALTIMETER: (1, 1, 4), OPTICAL: (0, 1, 1)}
 
 
+@pytest.mark.parametrize("filter_type", ["ukf", "uhf"])
+def test_sigma_point_filters_on_a_polyhedron_shape(filter_type):
+    """Onboard and measured shape = 24x48 faceted ellipsoid (Polyhedron: ray_cast_cached with
+    face hints for the mean and every sigma point, as test_hover_ekf does for the EKF): 20 min,
+    every altimeter sample accepted and the final state inside 3σ."""
+    import dataclasses
+
+    from gnc_nodes.models.shape import make_ellipsoid_mesh
+    mesh = make_ellipsoid_mesh(267.5, 147.0, 104.5, 24, 48)
+    x_start, frames = _simulate(seed=31, n_frames=20, shape=mesh)
+    sigma0 = np.array([3.0] * 3 + [5e-4] * 3)
+    x0 = x_start + sigma0 * np.random.default_rng(32).standard_normal(6)
+    nav = FrameNavigator(_config(filter_type, x0, sigma0), dataclasses.replace(BODY, shape=mesh))
+    x, P, truth, _ = _run(nav, frames)
+    assert nav.counts()[ALTIMETER] == (20 * 120, 0, 0)
+    assert np.all(np.abs(x[-1] - truth[-1]) <= 3.0 * np.sqrt(np.diag(P[-1])))
+
+
 # ---------------------------------------------------------------- configuration
 def test_scenario_filter_types_are_the_navigators():
     from gnc_nodes.scenario import NavFilterParams
@@ -278,10 +297,12 @@ def test_benchmark_time_per_frame(hover_arc, capsys):
 def test_uhf_through_the_node_graph_and_offline_replay(tmp_path):
     """hover_demo for 5 frames with filter_type uhf: every NavEstimate in the bag says "uhf"
     and carries finite states and covariances; the offline replay of the bag with the recorded
-    configuration runs the UHF too and reproduces the recorded estimates bit for bit."""
+    configuration runs the UHF too and reproduces the recorded estimates bit for bit; with
+    filter_type overridden to ekf it runs the EKF on the same measurements."""
     from gnc_nodes.analysis.bag_reader import read_run
     from gnc_nodes.cli import run_scenario_file
-    from gnc_nodes.replay import load_replay_inputs, offline_replay, recorded_filter_config
+    from gnc_nodes.replay import (apply_filter_overrides, load_replay_inputs, offline_replay,
+                                  recorded_filter_config)
 
     run_dir, summary = run_scenario_file(SCENARIOS / "hover_demo.yaml",
                                          overrides=["nav_filter.filter_type=uhf"], duration_s=300.0,
@@ -298,6 +319,9 @@ def test_uhf_through_the_node_graph_and_offline_replay(tmp_path):
     recorded = read_run(run_dir).estimates
     config, body_params = recorded_filter_config(run_dir)
     assert config.filter_type == "uhf"
-    replay = offline_replay(load_replay_inputs(run_dir), config, body_params)
+    inputs = load_replay_inputs(run_dir)
+    replay = offline_replay(inputs, config, body_params)
     np.testing.assert_array_equal(replay.x, recorded.x)
     np.testing.assert_array_equal(replay.P, recorded.P)
+    other = offline_replay(inputs, apply_filter_overrides(config, ["filter_type=ekf"]), body_params)
+    assert other.as_estimates().filter_type == "ekf" and not np.array_equal(other.x, recorded.x)
