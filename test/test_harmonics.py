@@ -11,13 +11,14 @@ import math
 
 import numpy as np
 import pytest
-from scipy.special import lpmv
+from scipy.special import assoc_legendre_p, lpmv
 
 from conftest import shape_path
 from gnc_nodes.models.gravity import PointMassGravity, PolyhedronGravity
 from gnc_nodes.models.harmonics import (BodyFixedGravity, SphericalHarmonicGravity,
                                         brillouin_radius, normalization_factor,
-                                        polyhedron_harmonic_coefficients, spin_about_hill_z)
+                                        polyhedron_harmonic_coefficients, solid_harmonics,
+                                        spin_about_hill_z)
 from gnc_nodes.models.hill import DegreeTwoGravity, KeplerOrbit, degree_two_coefficients
 from gnc_nodes.models.hill import PointMassGravity as HillPointMass
 from gnc_nodes.models.shape import Polyhedron, make_ellipsoid_mesh
@@ -163,6 +164,24 @@ def test_a11_light_recursion_against_scipy_legendre_at_degree_40():
                 total += (big_r / r) ** n * pnm * (c[n, m] * math.cos(m * lon)
                                                    + s[n, m] * math.sin(m * lon))
         assert ui == pytest.approx(mu / r * total, rel=1e-10)
+
+
+def test_a11_light_normalised_recursion_is_stable_to_degree_200():
+    """A11-light at the GRAIL degree (200×200, notes §1.3/§5.1): every V̄_nm, W̄_nm on the unit
+    sphere equals scipy's normalised assoc_legendre_p (rescaled to the 4π convention, phase
+    (−1)^m removed) × cos/sin mλ; measured max error 3e-13 on O(1) values (tol 1e-11)."""
+    deg = 200
+    n = np.arange(deg + 1)[:, None]
+    m = np.arange(deg + 1)[None, :]
+    for lat, lon in ((math.radians(10.0), 0.7), (math.radians(85.0), -2.0)):
+        p = np.array([[math.cos(lat) * math.cos(lon), math.cos(lat) * math.sin(lon),
+                       math.sin(lat)]])
+        v, w = solid_harmonics(p, deg, 1.0)
+        ref = assoc_legendre_p(n, m, math.sin(lat), norm=True)
+        ref = np.asarray(ref).reshape(deg + 1, deg + 1)
+        ref = np.where(m <= n, ref * np.sqrt(2.0 * np.where(m == 0, 1.0, 2.0)) * (-1.0) ** m, 0.0)
+        np.testing.assert_allclose(v[0], ref * np.cos(m * lon), rtol=0, atol=1e-11)
+        np.testing.assert_allclose(w[0], ref * np.sin(m * lon), rtol=0, atol=1e-11)
 
 
 def test_degree_zero_is_the_point_mass():
