@@ -17,7 +17,7 @@ def _state(tau):
 
 
 class FreeDrift:
-    """No forces: x(t) = x0 + v0 (t − t0); the ε → 0 limit of App. D is then exact in closed form."""
+    """No forces: x(t) = x0 + v0 (t − t0); the ε → 0 limit of App. D is exact in closed form."""
 
     def propagate_stm(self, x6, t0, t1):
         phi = np.eye(6)
@@ -62,7 +62,8 @@ def test_a12_jump_matrix_is_the_limit_of_finite_differences_across_the_burn():
     tau = 500.0
     x = _state(tau)
     for eps in (1.0, 1e-2, 1e-4):
-        steps = np.array([1.0] * 3 + [1e-4] * 3 + [1e-4] * 3 + [eps / 10, 1e-3])  # τ stays in the arc
+        # the τ step stays inside the ±ε arc
+        steps = np.array([1.0] * 3 + [1e-4] * 3 + [1e-4] * 3 + [eps / 10, 1e-3])
         fun = lambda y: propagate_with_impulse(FreeDrift(), y, tau - eps, tau + eps, SLOTS)[0]
         fd = _fd_jacobian(fun, x, steps)
         expected = impulse_transition(x, SLOTS)

@@ -87,7 +87,8 @@ def asteroid_pointing_attitude(t, r, v):
     el = np.arctan2(r[:, 2], np.hypot(r[:, 0], r[:, 1]))
     ca, sa, ce, se = np.cos(az), np.sin(az), np.cos(el), np.sin(el)
     out = np.empty((len(r), 3, 3))
-    # R3(az − π) = [[−ca, −sa, 0], [sa, −ca, 0], [0, 0, 1]]; R2(el) = [[ce, 0, −se], [0, 1, 0], [se, 0, ce]].
+    # R3(az − π) = [[−ca, −sa, 0], [sa, −ca, 0], [0, 0, 1]];
+    # R2(el) = [[ce, 0, −se], [0, 1, 0], [se, 0, ce]].
     out[:, 0] = np.stack([-ce * ca, -ce * sa, -se], axis=1)
     out[:, 1] = np.stack([sa, -ca, np.zeros_like(ca)], axis=1)
     out[:, 2] = np.stack([-se * ca, -se * sa, ce], axis=1)
