@@ -72,14 +72,17 @@ def test_parse_grid_and_optimize():
     q = parse_grid(["nav_filter.accel_noise_psd=1e-14:1e-10:5"])["accel_noise_psd"]
     assert np.allclose(np.log10(q), [-14, -13, -12, -11, -10])     # hi/lo >= 100: log-spaced
     assert parse_optimize(["accel_noise_psd=1e-14:1e-10"]) == {"accel_noise_psd": (1e-14, 1e-10)}
-    assert set(TUNABLE_PARAMETERS) == {"accel_noise_psd", "gate_sigma"}
+    # every numeric NavigatorConfig field is tunable, including the sigma-point and H-infinity
+    # weights of the filter_type estimators
+    assert set(TUNABLE_PARAMETERS) == {"accel_noise_psd", "gate_sigma", "ukf_alpha", "ukf_beta",
+                                       "ukf_kappa", "hinf_alpha_inf", "hinf_rho"}
 
 
 @pytest.mark.parametrize("items, message", [
     (["accel_noise_psd="], "--grid accel_noise_psd: no values"),
     (["accel_noise_psd=,"], "--grid accel_noise_psd: no values"),
     (["accel_noise=1e-12"], "--grid accel_noise: unknown parameter 'accel_noise'; tunable nav_filter "
-                            "parameters: accel_noise_psd, gate_sigma"),
+                            "parameters: accel_noise_psd, gate_sigma, "),
     (["accel_noise_psd=1e-12,big"], "--grid accel_noise_psd: non-numeric value 'big'"),
     (["accel_noise_psd"], "expected param=v1,v2"),
 ])
