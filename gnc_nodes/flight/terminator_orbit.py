@@ -31,6 +31,18 @@ derives the averaged equations there and moves to the rotating frame by the tran
 theorem), so the Hill-frame (rotating) velocity is v_rot = v − Ḟ ẑ × r. At periapsis and
 apoapsis of a terminator orbit r lies near the ẑ axis and the correction is only Ḟ x0.
 
+J2/J3 (§3.2, optional ``zonal=ZonalField(...)``): the linearised frozen-orbit shift
+(δe', δθ) of Eqs. (3.30)–(3.42) in the (e', θ) parameterisation ĥ = [−sin θ, 0, cos θ],
+ê₊ = ŷ × ĥ = [cos θ, 0, sin θ], e = e' ê₊ (the notes' convention, §4.3). b2 (3.31) and the
+partials a11…a22 (3.37)–(3.40) are as printed (checked against a numerical average of the
+Gauss equations, :func:`averaged_element_rates`, in the tests), but **Eqs. (3.41)–(3.42) as
+printed have the wrong sign**: the solution of A·δ = −b with b1 = 0 is
+δe' = +a12 b2/det, δθ = −a11 b2/det (det = a11 a22 − a12 a21). The printed signs double
+the residual rate instead of cancelling it and contradict the thesis's own Fig. 3.3 remark
+that e' of the θ ≈ 90° family decreases (and turns negative) for small a. Not listed in the
+notes' §8 errata. The :class:`ZonalGravity` acceleration term lives here for now; it should
+move into :mod:`gnc_nodes.models.harmonics` later.
+
 Sign convention (§3.1.3, Algorithm 2 line 4): ĥ = −x̂ (angular momentum pointing at the Sun,
 θ = 90°) gives ê = +ẑ; ĥ = +x̂ gives ê = −ẑ. The orbit centre is pushed away from the Sun:
 x0 > 0.
@@ -44,13 +56,16 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
+from gnc_nodes.models.hill import AccelerationTerm, solve_kepler
+
 __all__ = [
     "SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2", "MU_SUN_IAU_M3S2", "AU_M",
     "srp_acceleration", "srp_strength_angle", "equilibrium_offset", "optimal_offset",
     "offset_eccentricity_bias", "effective_sma_scale", "effective_semi_major_axis",
     "TerminatorOrbitDesign", "design_terminator_orbit", "state_from_elements",
     "classical_elements", "osculating_elements", "propagate_samples",
-    "refine_periodic_orbit", "METHODS",
+    "refine_periodic_orbit", "METHODS", "ZonalField", "ZonalGravity",
+    "zonal_frozen_correction", "averaged_element_rates",
 ]
 
 #: P0, solar radiation pressure at 1 AU as Takahashi §2.1 prints it [N/m²] (notes §1.4).
@@ -123,6 +138,117 @@ def effective_semi_major_axis(a_m, mu_m3s2, srp_accel_m_s2):
     return a_m * effective_sma_scale(a_m, mu_m3s2, srp_accel_m_s2)
 
 
+# ----------------------------------------------------------------------------- J2 / J3
+@dataclass(frozen=True)
+class ZonalField:
+    """Zonal degree-2/3 field of Tab. 3.1 form: reference_radius_m R0 [m], unnormalised c20 and
+    c30 (Bennu-like: 246 m, −3.9156e-2, 1.4843e-2) and pole_sign σ_p (p̂ = σ_p ẑ, Eq. 3.26;
+    −1 for the 180° obliquity of Tab. 3.1)."""
+
+    reference_radius_m: float
+    c20: float
+    c30: float
+    pole_sign: int = -1
+
+
+class ZonalGravity(AccelerationTerm):
+    """J2 + J3 acceleration of Eqs. (3.3)–(3.4) with a pole fixed in the Hill frame.
+
+    U = −μR0²C20/(2r³)[1 − 3(r̂·p̂)²] + μR0³C30/(2r⁴)(r̂·p̂)[5(r̂·p̂)² − 3], written as a sum of
+    monomials c s^m r^−n (s = r·p̂) whose gradient and Hessian are exact. The body's spin is
+    averaged out (fast rotator, §3.1.1), so only the pole direction matters. Belongs with the
+    spherical-harmonic gravity (:mod:`gnc_nodes.models.harmonics`) eventually.
+    """
+
+    def __init__(self, mu_m3s2, field):
+        self.pole = np.array([0.0, 0.0, float(np.sign(field.pole_sign))])
+        c2 = -mu_m3s2 * field.reference_radius_m**2 * field.c20 / 2.0
+        c3 = mu_m3s2 * field.reference_radius_m**3 * field.c30 / 2.0
+        self._monomials = ((c2, 0, 3), (-3.0 * c2, 2, 5), (5.0 * c3, 3, 7), (-3.0 * c3, 1, 5))
+
+    def potential(self, r):
+        """U_J2 + U_J3 [m²/s²] at (k, 3) positions [m]."""
+        r = np.atleast_2d(r)
+        s, rn = r @ self.pole, np.linalg.norm(r, axis=1)
+        return sum(c * s**m * rn ** (-n) for c, m, n in self._monomials)
+
+    def acceleration(self, t, r, v, orbit):
+        s, rn = r @ self.pole, np.linalg.norm(r, axis=1)
+        out = np.zeros_like(r)
+        for c, m, n in self._monomials:
+            if m:
+                out += (c * m * s ** (m - 1) * rn ** (-n))[:, None] * self.pole
+            out -= (c * n * s**m * rn ** (-n - 2))[:, None] * r
+        return out
+
+    def partials(self, t, r, v, orbit):
+        s, rn = r @ self.pole, np.linalg.norm(r, axis=1)
+        pp = np.outer(self.pole, self.pole)
+        pr = self.pole[None, :, None] * r[:, None, :]
+        sym = pr + pr.transpose(0, 2, 1)
+        rr = r[:, :, None] * r[:, None, :]
+        hess = np.zeros((len(r), 3, 3))
+        for c, m, n in self._monomials:
+            if m >= 2:
+                hess += (c * m * (m - 1) * s ** (m - 2) * rn ** (-n))[:, None, None] * pp
+            if m >= 1:
+                hess -= (c * m * n * s ** (m - 1) * rn ** (-n - 2))[:, None, None] * sym
+            hess -= (c * n * s**m * rn ** (-n - 2))[:, None, None] * np.eye(3)
+            hess += (c * n * (n + 2) * s**m * rn ** (-n - 4))[:, None, None] * rr
+        return hess, None
+
+
+def zonal_frozen_correction(a_m, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s, field, sun_pointing=True):
+    """First-order frozen-orbit shift (δe', δθ [rad]) for J2 + J3, Eqs. (3.30)–(3.42).
+
+    a_m: SMA of the elements [m]; n = √(μ/a³) is the spacecraft mean motion, Ḟ the frame rate;
+    σ_θ* = +1 for ĥ toward the Sun (θ* = 90°), −1 away (θ* = 270°). Signs of (3.41)–(3.42)
+    corrected (module docstring): δe' = a12 b2/det, δθ = −a11 b2/det.
+    """
+    lam = srp_strength_angle(a_m, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s)
+    s, c = math.sin(lam), math.cos(lam)
+    n = math.sqrt(mu_m3s2 / a_m**3)
+    r0, c20, c30 = field.reference_radius_m, field.c20, field.c30
+    sg = float(np.sign(field.pole_sign)) * (1.0 if sun_pointing else -1.0)  # σ_p σ_θ*
+    s_theta = 1.0 if sun_pointing else -1.0
+    j2, j3 = 3.0 * n * r0**2 * c20 / a_m**2, 3.0 * n * r0**3 * c30 / a_m**3
+    b2 = j2 * c / (4.0 * s**4) + j3 * sg * (1.0 + 4.0 * c * c) / (8.0 * s**6)        # (3.31)
+    a11 = -frame_rate_rad_s * s_theta / (s * c)                                       # (3.37)
+    a12 = j2 / (2.0 * s**3) + 11.0 * j3 * c * sg / (8.0 * s**5)                       # (3.38)
+    a21 = j2 * (4.0 - 3.0 * s * s) / (4.0 * s**6) + j3 * (15.0 - 8.0 * s * s) * c * sg / (4.0 * s**8)  # (3.39)
+    a22 = s_theta * frame_rate_rad_s / c                                              # (3.40)
+    det = a11 * a22 - a12 * a21
+    # Solution of [a11 a12; a21 a22] δ = −[0; b2]; (3.41)-(3.42) print the opposite sign.
+    return a12 * b2 / det, -a11 * b2 / det
+
+
+def averaged_element_rates(a_m, h_vec, e_vec, mu_m3s2, perturbing_accel, frame_rate_rad_s, samples=720):
+    """Orbit-averaged Milankovitch rates (ḣ, ė) [1/s] in the rotating Hill frame, numerically.
+
+    Gauss form: Ḣ = r × P, ė = (P × H + v × (r × P))/μ averaged over the mean anomaly of the
+    osculating two-body orbit (a_m, h_vec, e_vec), h = H/√(μa), plus the frame terms −Ḟẑ×h and
+    −Ḟẑ×e (§3.1.2). perturbing_accel maps (k, 3) positions to (k, 3) accelerations [m/s²].
+    An independent check of the averaged LPEs (3.13)–(3.25) and of (3.31), (3.37)–(3.40).
+    """
+    h_vec, e_vec = np.asarray(h_vec, float), np.asarray(e_vec, float)
+    e = float(np.linalg.norm(e_vec))
+    pos, vel = [], []
+    for mean_anomaly in (np.arange(samples) + 0.5) * 2.0 * math.pi / samples:
+        ecc_anomaly = solve_kepler(mean_anomaly, e)
+        f = 2.0 * math.atan2(math.sqrt(1 + e) * math.sin(ecc_anomaly / 2),
+                             math.sqrt(1 - e) * math.cos(ecc_anomaly / 2))
+        r, v = state_from_elements(a_m, h_vec, e_vec, f, mu_m3s2)
+        pos.append(r)
+        vel.append(v)
+    pos, vel = np.array(pos), np.array(vel)
+    acc = np.asarray(perturbing_accel(pos), float)
+    big_h = np.cross(pos, vel)
+    h_dot = np.cross(pos, acc).mean(axis=0) / math.sqrt(mu_m3s2 * a_m)
+    e_dot = ((np.cross(acc, big_h) + np.cross(vel, np.cross(pos, acc))) / mu_m3s2).mean(axis=0)
+    z = np.array([0.0, 0.0, 1.0])
+    return h_dot - frame_rate_rad_s * np.cross(z, h_vec), e_dot - frame_rate_rad_s * np.cross(z, e_vec)
+
+
 # ----------------------------------------------------------------------------- elements
 def state_from_elements(a_m, h_hat, e_vec, true_anomaly_rad, mu_m3s2):
     """Two-body (position (3,), velocity (3,)) from SMA, unit angular momentum and e vector.
@@ -168,7 +294,8 @@ class TerminatorOrbitDesign:
     inertial_velocity_m_s: the same velocity in the non-rotating frame aligned with it.
     semi_major_axis_m: geometric a (the design parameter); element_sma_m: the SMA the state
     was built with (a' for Algorithm 2, a otherwise); strength_angle_rad: Λ (Λ' for
-    Algorithm 2); eccentricity: e of the elements (cos Λ, cos Λ' or cos Λ − ē_p);
+    Algorithm 2); eccentricity: e' of the elements (cos Λ, cos Λ' or cos Λ − ē_p, plus δe'
+    with J2/J3; negative if the periapsis flipped, §3.2.3);
     offset_m: x0 along +x̂; h_vec, e_vec: Milankovitch vectors about the offset (h = H/√(μa),
     |h|² + |e|² = 1); inclination/raan/argp_rad w.r.t. Hill axes; true_anomaly_rad: f at
     insertion (0 periapsis, π apoapsis); method: one of :data:`METHODS`.
@@ -197,16 +324,18 @@ class TerminatorOrbitDesign:
 
 
 def design_terminator_orbit(a_m, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s, method="algorithm2",
-                            sun_pointing=True, at_apoapsis=False, offset_m=None):
+                            sun_pointing=True, at_apoapsis=False, offset_m=None, zonal=None):
     """Terminator-orbit insertion state for geometric SMA a_m [m] (Algorithms 1 and 2).
 
     mu_m3s2: asteroid GM [m³/s²]; srp_accel_m_s2: SRP magnitude at the present Sun distance
     [m/s²] (C_SRP a_SRP from the filter); frame_rate_rad_s: Ḟ [rad/s]. method: "algorithm2"
     (default, effective SMA), "algorithm1" (x0* plus ē_p), "offset" (x0* only) or "none"
-    (elements about the mass centre). sun_pointing: ĥ = −x̂ (toward the Sun, ê = +ẑ) or
-    ĥ = +x̂. at_apoapsis: insert at f = π (E0 = π in 3.56/3.65) instead of f = 0.
-    offset_m overrides x0 (e.g. the Fig. 3.10 sweep) for every method but "none".
-    Returns :class:`TerminatorOrbitDesign`.
+    (elements about the mass centre). sun_pointing: ĥ = −x̂ (toward the Sun, θ* = 90°,
+    ê = +ẑ) or ĥ = +x̂ (θ* = 270°). at_apoapsis: insert at f = π (E0 = π in 3.56/3.65)
+    instead of f = 0. offset_m overrides x0 (e.g. the Fig. 3.10 sweep) for every method but
+    "none". zonal: a :class:`ZonalField` to add the J2/J3 frozen-orbit shift (δe', δθ) of
+    :func:`zonal_frozen_correction` to the elements (§3.3.5: elements about x0*, valid to
+    first order for 0°/180° obliquity). Returns :class:`TerminatorOrbitDesign`.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -223,8 +352,13 @@ def design_terminator_orbit(a_m, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s, meth
         x0 = optimal_offset(a_m, e, mu_m3s2, srp_accel_m_s2, at_apoapsis)
     if method == "algorithm1":
         e = e - offset_eccentricity_bias(x0, a_m, e, at_apoapsis)
-    h_hat = np.array([-1.0, 0.0, 0.0]) if sun_pointing else np.array([1.0, 0.0, 0.0])
-    e_hat = np.cross([0.0, 1.0, 0.0], h_hat)  # (3.17): ê = ŷ × ĥ
+    theta = 0.5 * math.pi if sun_pointing else 1.5 * math.pi
+    if zonal is not None:
+        d_e, d_theta = zonal_frozen_correction(a_el, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s,
+                                               zonal, sun_pointing)
+        e, theta = e + d_e, theta + d_theta
+    h_hat = np.array([-math.sin(theta), 0.0, math.cos(theta)])
+    e_hat = np.array([math.cos(theta), 0.0, math.sin(theta)])  # (3.17), (3.27): ê₊ = ŷ × ĥ
     f = math.pi if at_apoapsis else 0.0
     rel_r, v = state_from_elements(a_el, h_hat, e * e_hat, f, mu_m3s2)
     if method == "algorithm2":
