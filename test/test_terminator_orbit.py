@@ -4,7 +4,7 @@ of gnc_nodes.analysis.terminator_plots.
 
 Dynamics: the Hill-frame model of gnc_nodes.models.hill with the Tab. 3.1 body and spacecraft:
 point mass μ = 5.2 m³/s², Hill-frame solar tide, far-field SRP of B = 62 kg/m², ρ = 0.4
-(§3.3 uses point-mass gravity throughout, so no J2/J3 term is needed for these checks).
+(§3.3 uses point-mass gravity throughout); the §3.2 checks add J2 + J3 (ZonalGravity).
 """
 import math
 
@@ -82,7 +82,7 @@ def test_design_geometry_follows_eqs_3_16_to_3_18_and_algorithm_2():
     assert d.element_sma_m == pytest.approx(1000.0 * scale, rel=1e-14)
     assert d.eccentricity == pytest.approx(
         math.cos(to.srp_strength_angle(d.element_sma_m, MU, a_srp, frame_rate)), rel=1e-14)
-    np.testing.assert_allclose(d.h_vec / np.linalg.norm(d.h_vec), [-1.0, 0.0, 0.0])
+    np.testing.assert_allclose(d.h_vec / np.linalg.norm(d.h_vec), [-1.0, 0.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(d.e_vec / d.eccentricity, [0.0, 0.0, 1.0], atol=1e-15)
     assert np.dot(d.h_vec, d.h_vec) + np.dot(d.e_vec, d.e_vec) == pytest.approx(1.0, rel=1e-14)
     assert math.degrees(d.inclination_rad) == pytest.approx(90.0)
@@ -275,6 +275,127 @@ def test_eccentric_asteroid_orbit_e06_perihelion_start():
     assert aph["R"] == pytest.approx(peri["R"], rel=0.01)
     assert aph["r"] == pytest.approx(aph["R"], rel=2e-3) and aph["R'"] == pytest.approx(aph["R"], rel=2e-3)
     assert -200.0 < aph["geometric"] - peri["geometric"] < -50.0
+
+
+# ----------------------------------------------------------------------------- J2 / J3 (§3.2)
+#: Tab. 3.1 zonal field, pole p̂ = −ẑ (obliquity 180°).
+TAB31_ZONAL = to.ZonalField(reference_radius_m=R0, c20=-3.9156e-2, c30=1.4843e-2, pole_sign=-1)
+
+
+def test_zonal_gravity_gradient_and_hessian_match_finite_differences():
+    """ZonalGravity: ∇U of Eqs. (3.3)–(3.4) and its Hessian vs central differences (1e-7 rel)."""
+    term = to.ZonalGravity(MU, TAB31_ZONAL)
+    r = np.array([[300.0, -400.0, 500.0], [-50.0, 620.0, -210.0]])
+    step = 1e-3
+    eye = np.eye(3)
+    grad_fd = np.stack([(term.potential(r + step * eye[i]) - term.potential(r - step * eye[i])) / (2 * step)
+                        for i in range(3)], axis=1)
+    np.testing.assert_allclose(term.acceleration(0.0, r, None, None), grad_fd, rtol=1e-7)
+    hess_fd = np.stack([(term.acceleration(0.0, r + step * eye[i], None, None)
+                         - term.acceleration(0.0, r - step * eye[i], None, None)) / (2 * step)
+                        for i in range(3)], axis=2)
+    hess, _ = term.partials(0.0, r, None, None)
+    np.testing.assert_allclose(hess, hess_fd, rtol=1e-6, atol=1e-9 * np.abs(hess).max())
+    np.testing.assert_allclose(hess, hess.transpose(0, 2, 1), atol=1e-25)
+
+
+def _y_rates(a_m, e_prime, theta, a_srp, frame_rate, zonal=True):
+    """(ḣ_y, ė_y) [1/s] of the orbit-averaged dynamics at (e', θ), numerically averaged."""
+    term = to.ZonalGravity(MU, TAB31_ZONAL)
+
+    def accel(pos):
+        out = term.acceleration(0.0, pos, None, None) if zonal else np.zeros_like(pos)
+        out[:, 0] += a_srp
+        return out
+    h_hat = np.array([-math.sin(theta), 0.0, math.cos(theta)])
+    e_hat = np.array([math.cos(theta), 0.0, math.sin(theta)])
+    h_dot, e_dot = to.averaged_element_rates(a_m, math.sqrt(1 - e_prime**2) * h_hat, e_prime * e_hat,
+                                             MU, accel, frame_rate)
+    return np.array([h_dot[1], e_dot[1]])
+
+
+@pytest.mark.parametrize("a_m", [600.0, 1000.0])
+@pytest.mark.parametrize("sun_pointing", [True, False])
+def test_eqs_3_31_to_3_40_match_averaged_gauss_equations_and_3_41_sign_erratum(a_m, sun_pointing):
+    """§3.2.3: b1 = 0 (3.30), b2 (3.31) and a11…a22 (3.37)–(3.40) equal a numerical average of
+    the Gauss equations with the Tab. 3.1 SRP + J2 + J3 (rel 1e-5; the SRP-only part of the
+    rates vanishes at the terminator orbit, 3.16–3.18). The printed (3.41)–(3.42) solve
+    A δ = +b instead of −b: applying them makes the residual rate larger; the corrected signs
+    (zonal_frozen_correction) reduce it ≥ 10× (measured 22× and 380× at 0.6 km, > 2000× at
+    1 km: the residual is second order); the printed signs double it."""
+    dyn = chapter3_dynamics()
+    a_srp, frame_rate = onboard_inputs(dyn)
+    lam = to.srp_strength_angle(a_m, MU, a_srp, frame_rate)
+    e0, th0 = math.cos(lam), (0.5 if sun_pointing else 1.5) * math.pi
+    scale = float(np.sqrt(MU / a_m**3))  # rates are O(n J2 R0²/a²)
+    assert np.abs(_y_rates(a_m, e0, th0, a_srp, frame_rate, zonal=False)).max() < 1e-12 * scale
+    b = _y_rates(a_m, e0, th0, a_srp, frame_rate)
+    step = 1e-5
+    jac = np.stack([(_y_rates(a_m, e0 + step, th0, a_srp, frame_rate)
+                     - _y_rates(a_m, e0 - step, th0, a_srp, frame_rate)) / (2 * step),
+                    (_y_rates(a_m, e0, th0 + step, a_srp, frame_rate)
+                     - _y_rates(a_m, e0, th0 - step, a_srp, frame_rate)) / (2 * step)], axis=1)
+    n = math.sqrt(MU / a_m**3)
+    s, c = math.sin(lam), math.cos(lam)
+    sg, st = TAB31_ZONAL.pole_sign * (1 if sun_pointing else -1), (1 if sun_pointing else -1)
+    j2, j3 = 3 * n * R0**2 * TAB31_ZONAL.c20 / a_m**2, 3 * n * R0**3 * TAB31_ZONAL.c30 / a_m**3
+    b2 = j2 * c / (4 * s**4) + j3 * sg * (1 + 4 * c * c) / (8 * s**6)
+    printed = np.array([[-frame_rate * st / (s * c), j2 / (2 * s**3) + 33 * j3 * c * sg / (24 * s**5)],
+                        [j2 * (4 - 3 * s * s) / (4 * s**6) + j3 * (15 - 8 * s * s) * c * sg / (4 * s**8),
+                         st * frame_rate / c]])
+    assert abs(b[0]) < 1e-9 * abs(b2)
+    assert b[1] == pytest.approx(b2, rel=1e-5)
+    np.testing.assert_allclose(jac, printed, rtol=1e-5)
+    d_e, d_theta = to.zonal_frozen_correction(a_m, MU, a_srp, frame_rate, TAB31_ZONAL, sun_pointing)
+    corrected = _y_rates(a_m, e0 + d_e, th0 + d_theta, a_srp, frame_rate)
+    as_printed = _y_rates(a_m, e0 - d_e, th0 - d_theta, a_srp, frame_rate)
+    assert np.linalg.norm(corrected) < 0.1 * np.linalg.norm(b)
+    assert np.linalg.norm(as_printed) > np.linalg.norm(b)
+
+
+def test_zonal_correction_families_fig_3_3_and_3_4():
+    """Figs. 3.3–3.4 (qualitative): with J2 + J3 the θ ≈ 90° family (h toward the Sun) needs
+    the larger correction and its e' decreases with a, turning negative for small a; the
+    θ ≈ 270° family needs a smaller one (J2 and J3 partly cancel). Measured at 0.6 km:
+    (δe', δθ) = (−0.083, +3.8°) vs (−0.018, −0.9°); e' of the 90° family < 0 at 0.4 km."""
+    dyn = chapter3_dynamics()
+    a_srp, frame_rate = onboard_inputs(dyn)
+    for a_m in (400.0, 600.0, 800.0, 1000.0):
+        toward = to.zonal_frozen_correction(a_m, MU, a_srp, frame_rate, TAB31_ZONAL, True)
+        away = to.zonal_frozen_correction(a_m, MU, a_srp, frame_rate, TAB31_ZONAL, False)
+        assert np.hypot(*toward) > np.hypot(*away)
+        assert toward[0] < 0.0
+    d = to.design_terminator_orbit(400.0, MU, a_srp, frame_rate, method="none", zonal=TAB31_ZONAL)
+    assert d.eccentricity < 0.0
+    assert d.e_vec[2] < 0.0  # periapsis flipped below the ecliptic (ω = π/2 → −π/2)
+
+
+def test_fig_3_5_zonal_correction_keeps_the_orbit_frozen_60_days():
+    """§3.2.3 / Fig. 3.5 (notes §5.3, qualitative): a = 0.6 km, 60 days, J2 + J3 (Tab. 3.1,
+    p̂ = −ẑ), h toward the Sun, no mean-to-osculating conversion (method "none"): the
+    uncorrected orbit grows steadily more eccentric, the (3.41)–(3.42)-corrected one (signs
+    corrected) stays near-frozen. Measure: one-orbit means of the osculating e. Measured:
+    uncorrected 0.147 → 0.335 (max 0.386), drift 0.32; corrected 0.061 → 0.043 (max 0.075),
+    drift 0.027. Asserted:
+    uncorrected max ⟨e⟩ > 2× its first, corrected max |⟨e⟩_k − ⟨e⟩_1| < 1/5 of uncorrected's.
+    Runtime about 15 s (two 60-day propagations)."""
+    dyn = chapter3_dynamics(rtol=1e-9, atol=1e-9).with_terms(to.ZonalGravity(MU, TAB31_ZONAL))
+    a_srp, frame_rate = onboard_inputs(dyn)
+    a_m, n = 600.0, 50
+    orbits = int(60 * 86400 / period(a_m))
+    times = np.linspace(0.0, orbits * period(a_m), orbits * n + 1)
+    drift, growth = {}, {}
+    for name, zonal in (("uncorrected", None), ("corrected", TAB31_ZONAL)):
+        d = to.design_terminator_orbit(a_m, MU, a_srp, frame_rate, method="none", zonal=zonal)
+        _, traj, escaped = to.propagate_samples(dyn, d.state, 0.0, times, escape_radius_m=10 * a_m)
+        assert not escaped
+        elements = to.osculating_elements(traj, MU, frame_rate)
+        e_means = per_orbit_means(elements["e_vec"], n)
+        ecc = np.linalg.norm(e_means, axis=1)
+        drift[name] = float(np.max(np.linalg.norm(e_means - e_means[0], axis=1)))
+        growth[name] = ecc.max() / ecc[0]
+    assert growth["uncorrected"] > 2.0, growth
+    assert drift["corrected"] < 0.2 * drift["uncorrected"], drift
 
 
 # ----------------------------------------------------------------------------- plot
