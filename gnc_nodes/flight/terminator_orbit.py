@@ -7,8 +7,9 @@ the asteroid, the Sun along −x̂, ẑ the asteroid's orbit normal). SI units (
 Inputs are what the spacecraft knows onboard: the SRP acceleration magnitude a_SRP [m/s²] at
 the present Sun distance (from the estimated C_SRP), the asteroid GM μ [m³/s²] (estimated) and
 the Hill frame's rotation rate Ḟ [rad/s] (the asteroid's true-anomaly rate, from its
-ephemeris). Everything is closed form (no iteration) except :func:`refine_periodic_orbit`,
-an optional differential corrector used by the analyses.
+ephemeris). The design is closed form (no iteration); :func:`refine_periodic_orbit` (a
+differential corrector), :func:`averaged_element_rates` (numerical orbit averaging) and
+:func:`osculating_elements` serve the analyses and tests.
 
 Design chain (Algorithm 2, "initial condition with effective SMA", the best performer of
 §3.3.4, and the one the end-to-end runs fly, §6.2.3):
@@ -56,7 +57,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
-from gnc_nodes.models.hill import AccelerationTerm, solve_kepler
+from gnc_nodes.models.hill import AU_M, AccelerationTerm, solve_kepler
 
 __all__ = [
     "SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2", "MU_SUN_IAU_M3S2", "AU_M",
@@ -72,8 +73,6 @@ __all__ = [
 SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2 = 4.56e-6
 #: IAU solar GM [m³/s²]; Takahashi prints none (notes §1.6 uses this value).
 MU_SUN_IAU_M3S2 = 1.32712440018e20
-#: Astronomical unit [m].
-AU_M = 1.495978707e11
 
 #: Initial-condition methods, the four cases of §3.3.4 (Fig. 3.11):
 #: "none" case 1 (no offset, e = cos Λ); "offset" case 2 (x0*, e = cos Λ);
