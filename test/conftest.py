@@ -19,6 +19,18 @@ def shape_path(name: str) -> Path:
     return path
 
 
+def fly_scenario(name: str, tmp_path_factory, overrides=(), *, wall_timeout_s: float = 600,
+                 **kwargs):
+    """Run shipped scenario ``scenarios/<name>.yaml`` through the real node graph (DDS) into a
+    fresh temporary bag; returns (run_dir, summary, run) with ``run`` read back from the bag."""
+    from gnc_nodes.analysis.bag_reader import read_run
+    from gnc_nodes.cli import run_scenario_file
+    out = tmp_path_factory.mktemp(name) / "bag"
+    run_dir, summary = run_scenario_file(SCENARIOS / f"{name}.yaml", list(overrides), out=out,
+                                         progress=False, wall_timeout_s=wall_timeout_s, **kwargs)
+    return run_dir, summary, read_run(run_dir)
+
+
 @pytest.fixture
 def itokawa_obj() -> Path:
     return shape_path("itokawa_1622.obj")

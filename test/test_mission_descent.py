@@ -12,20 +12,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS
+from conftest import SCENARIOS, fly_scenario
 
 pytestmark = [pytest.mark.ros, pytest.mark.mission]
 
 
 @pytest.fixture(scope="module")
 def descent(tmp_path_factory):
-    from gnc_nodes.analysis.bag_reader import read_run
-    from gnc_nodes.cli import run_scenario_file
-
-    out = tmp_path_factory.mktemp("descent") / "bag"
-    run_dir, summary = run_scenario_file(SCENARIOS / "itokawa_sliding_descent.yaml", out=out,
-                                         progress=False, wall_timeout_s=600)
-    return run_dir, summary, read_run(run_dir)
+    return fly_scenario("itokawa_sliding_descent", tmp_path_factory)
 
 
 @pytest.fixture(scope="module")

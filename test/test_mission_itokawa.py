@@ -10,23 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS
+from conftest import fly_scenario, shape_path
 
 pytestmark = [pytest.mark.ros, pytest.mark.mission]
 
 
 @pytest.fixture(scope="module")
-def mission(tmp_path_factory, request):
-    from conftest import shape_path
-    from gnc_nodes.analysis.bag_reader import read_run
-    from gnc_nodes.cli import run_scenario_file
-
+def mission(tmp_path_factory):
     shape = shape_path("itokawa_1622.obj")
-    out = tmp_path_factory.mktemp("itokawa") / "bag"
-    run_dir, summary = run_scenario_file(SCENARIOS / "itokawa_hover.yaml",
-                                         [f"body.shape_file={shape}"], out=out, progress=False,
-                                         wall_timeout_s=900)
-    return run_dir, summary, read_run(run_dir)
+    return fly_scenario("itokawa_hover", tmp_path_factory, [f"body.shape_file={shape}"],
+                        wall_timeout_s=900)
 
 
 def test_runs_the_full_day_without_impact_or_escape(mission):

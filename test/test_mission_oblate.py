@@ -7,19 +7,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS
+from conftest import fly_scenario
 
 pytestmark = [pytest.mark.ros, pytest.mark.mission]
 
 
 @pytest.fixture(scope="module")
 def oblate(tmp_path_factory):
-    from gnc_nodes.analysis.bag_reader import read_run
-    from gnc_nodes.cli import run_scenario_file
-    run_dir, summary = run_scenario_file(SCENARIOS / "oblate_hover.yaml", duration_s=21600.0,
-                                         out=tmp_path_factory.mktemp("oblate") / "bag",
-                                         progress=False, wall_timeout_s=600)
-    return summary, read_run(run_dir)
+    _, summary, run = fly_scenario("oblate_hover", tmp_path_factory, duration_s=21600.0)
+    return summary, run
 
 
 def test_hover_set_up_matches_the_thesis(oblate):
