@@ -4,7 +4,7 @@ of gnc_nodes.analysis.terminator_plots.
 
 Dynamics: the Hill-frame model of gnc_nodes.models.hill with the Tab. 3.1 body and spacecraft:
 point mass μ = 5.2 m³/s², Hill-frame solar tide, far-field SRP of B = 62 kg/m², ρ = 0.4
-(§3.3 uses point-mass gravity throughout); the §3.2 checks add J2 + J3 (ZonalGravity).
+(§3.3 uses point-mass gravity throughout); the §3.2 checks add J2 + J3 (zonal_gravity).
 """
 import math
 
@@ -282,13 +282,24 @@ def test_eccentric_asteroid_orbit_e06_perihelion_start():
 TAB31_ZONAL = to.ZonalField(reference_radius_m=R0, c20=-3.9156e-2, c30=1.4843e-2, pole_sign=-1)
 
 
-def test_zonal_gravity_gradient_and_hessian_match_finite_differences():
-    """ZonalGravity: ∇U of Eqs. (3.3)–(3.4) and its Hessian vs central differences (1e-7 rel)."""
-    term = to.ZonalGravity(MU, TAB31_ZONAL)
+def _zonal_potential_eq_3_3(r, field):
+    """Eqs. (3.3)-(3.4) written out: U = −μR0²C20/(2r³)[1 − 3s²] + μR0³C30/(2r⁴) s (5s² − 3),
+    s = r̂·p̂ with p̂ = σ_p ẑ (the independent reference for the harmonic-series term)."""
+    rn = np.linalg.norm(r, axis=1)
+    s = field.pole_sign * r[:, 2] / rn
+    return (-MU * field.reference_radius_m**2 * field.c20 / (2 * rn**3) * (1 - 3 * s**2)
+            + MU * field.reference_radius_m**3 * field.c30 / (2 * rn**4) * s * (5 * s**2 - 3))
+
+
+def test_zonal_gravity_matches_eq_3_3_and_its_hessian_finite_differences():
+    """zonal_gravity: ∇U equals the gradient of Eqs. (3.3)-(3.4) (central differences, 1e-7
+    rel), and its Hessian the differences of the acceleration (1e-6 rel)."""
+    term = to.zonal_gravity(MU, TAB31_ZONAL)
     r = np.array([[300.0, -400.0, 500.0], [-50.0, 620.0, -210.0]])
     step = 1e-3
     eye = np.eye(3)
-    grad_fd = np.stack([(term.potential(r + step * eye[i]) - term.potential(r - step * eye[i])) / (2 * step)
+    grad_fd = np.stack([(_zonal_potential_eq_3_3(r + step * eye[i], TAB31_ZONAL)
+                         - _zonal_potential_eq_3_3(r - step * eye[i], TAB31_ZONAL)) / (2 * step)
                         for i in range(3)], axis=1)
     np.testing.assert_allclose(term.acceleration(0.0, r, None, None), grad_fd, rtol=1e-7)
     hess_fd = np.stack([(term.acceleration(0.0, r + step * eye[i], None, None)
@@ -301,7 +312,7 @@ def test_zonal_gravity_gradient_and_hessian_match_finite_differences():
 
 def _y_rates(a_m, e_prime, theta, a_srp, frame_rate, zonal=True):
     """(ḣ_y, ė_y) [1/s] of the orbit-averaged dynamics at (e', θ), numerically averaged."""
-    term = to.ZonalGravity(MU, TAB31_ZONAL)
+    term = to.zonal_gravity(MU, TAB31_ZONAL)
 
     def accel(pos):
         out = term.acceleration(0.0, pos, None, None) if zonal else np.zeros_like(pos)
@@ -379,7 +390,7 @@ def test_fig_3_5_zonal_correction_keeps_the_orbit_frozen_60_days():
     drift 0.027. Asserted:
     uncorrected max ⟨e⟩ > 2× its first, corrected max |⟨e⟩_k − ⟨e⟩_1| < 1/5 of uncorrected's.
     Runtime about 15 s (two 60-day propagations)."""
-    dyn = chapter3_dynamics(rtol=1e-9, atol=1e-9).with_terms(to.ZonalGravity(MU, TAB31_ZONAL))
+    dyn = chapter3_dynamics(rtol=1e-9, atol=1e-9).with_terms(to.zonal_gravity(MU, TAB31_ZONAL))
     a_srp, frame_rate = onboard_inputs(dyn)
     a_m, n = 600.0, 50
     orbits = int(60 * 86400 / period(a_m))

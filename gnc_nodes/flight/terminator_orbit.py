@@ -41,8 +41,8 @@ printed have the wrong sign**: the solution of A·δ = −b with b1 = 0 is
 δe' = +a12 b2/det, δθ = −a11 b2/det (det = a11 a22 − a12 a21). The printed signs double
 the residual rate instead of cancelling it and contradict the thesis's own Fig. 3.3 remark
 that e' of the θ ≈ 90° family decreases (and turns negative) for small a. Not listed in the
-notes' §8 errata. The :class:`ZonalGravity` acceleration term lives here for now; it should
-move into :mod:`gnc_nodes.models.harmonics` later.
+notes' §8 errata. :func:`zonal_gravity` builds the J2 + J3 acceleration term from the
+spherical-harmonic field of :mod:`gnc_nodes.models.harmonics`.
 
 Sign convention (§3.1.3, Algorithm 2 line 4): ĥ = −x̂ (angular momentum pointing at the Sun,
 θ = 90°) gives ê = +ẑ; ĥ = +x̂ gives ê = −ẑ. The orbit centre is pushed away from the Sun:
@@ -57,7 +57,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
-from gnc_nodes.models.hill import AU_M, AccelerationTerm, solve_kepler
+from gnc_nodes.models.harmonics import BodyFixedGravity, SphericalHarmonicGravity, fixed_rotation
+from gnc_nodes.models.hill import AU_M, solve_kepler
 
 __all__ = [
     "SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2", "MU_SUN_IAU_M3S2", "AU_M",
@@ -65,7 +66,7 @@ __all__ = [
     "offset_eccentricity_bias", "effective_sma_scale", "effective_semi_major_axis",
     "TerminatorOrbitDesign", "design_terminator_orbit", "state_from_elements",
     "classical_elements", "osculating_elements", "propagate_samples",
-    "refine_periodic_orbit", "METHODS", "ZonalField", "ZonalGravity",
+    "refine_periodic_orbit", "METHODS", "ZonalField", "zonal_gravity",
     "zonal_frozen_correction", "averaged_element_rates",
 ]
 
@@ -150,51 +151,15 @@ class ZonalField:
     pole_sign: int = -1
 
 
-class ZonalGravity(AccelerationTerm):
-    """J2 + J3 acceleration of Eqs. (3.3)–(3.4) with a pole fixed in the Hill frame.
-
-    U = −μR0²C20/(2r³)[1 − 3(r̂·p̂)²] + μR0³C30/(2r⁴)(r̂·p̂)[5(r̂·p̂)² − 3], written as a sum of
-    monomials c s^m r^−n (s = r·p̂) whose gradient and Hessian are exact. The body's spin is
-    averaged out (fast rotator, §3.1.1), so only the pole direction matters. Belongs with the
-    spherical-harmonic gravity (:mod:`gnc_nodes.models.harmonics`) eventually.
-    """
-
-    def __init__(self, mu_m3s2, field):
-        self.pole = np.array([0.0, 0.0, float(np.sign(field.pole_sign))])
-        c2 = -mu_m3s2 * field.reference_radius_m**2 * field.c20 / 2.0
-        c3 = mu_m3s2 * field.reference_radius_m**3 * field.c30 / 2.0
-        self._monomials = ((c2, 0, 3), (-3.0 * c2, 2, 5), (5.0 * c3, 3, 7), (-3.0 * c3, 1, 5))
-
-    def potential(self, r):
-        """U_J2 + U_J3 [m²/s²] at (k, 3) positions [m]."""
-        r = np.atleast_2d(r)
-        s, rn = r @ self.pole, np.linalg.norm(r, axis=1)
-        return sum(c * s**m * rn ** (-n) for c, m, n in self._monomials)
-
-    def acceleration(self, t, r, v, orbit):
-        s, rn = r @ self.pole, np.linalg.norm(r, axis=1)
-        out = np.zeros_like(r)
-        for c, m, n in self._monomials:
-            if m:
-                out += (c * m * s ** (m - 1) * rn ** (-n))[:, None] * self.pole
-            out -= (c * n * s**m * rn ** (-n - 2))[:, None] * r
-        return out
-
-    def partials(self, t, r, v, orbit):
-        s, rn = r @ self.pole, np.linalg.norm(r, axis=1)
-        pp = np.outer(self.pole, self.pole)
-        pr = self.pole[None, :, None] * r[:, None, :]
-        sym = pr + pr.transpose(0, 2, 1)
-        rr = r[:, :, None] * r[:, None, :]
-        hess = np.zeros((len(r), 3, 3))
-        for c, m, n in self._monomials:
-            if m >= 2:
-                hess += (c * m * (m - 1) * s ** (m - 2) * rn ** (-n))[:, None, None] * pp
-            if m >= 1:
-                hess -= (c * m * n * s ** (m - 1) * rn ** (-n - 2))[:, None, None] * sym
-            hess -= (c * n * s**m * rn ** (-n - 2))[:, None, None] * np.eye(3)
-            hess += (c * n * (n + 2) * s**m * rn ** (-n - 4))[:, None, None] * rr
-        return hess, None
+def zonal_gravity(mu_m3s2, field):
+    """J2 + J3 acceleration term of Eqs. (3.3)-(3.4) (perturbation only, no point mass) with
+    the pole p̂ = σ_p ẑ fixed in the Hill frame: the body's spin is averaged out (fast rotator,
+    §3.1.1), so only the pole direction matters. The field itself is the zonal case of
+    :class:`gnc_nodes.models.harmonics.SphericalHarmonicGravity`."""
+    sign = float(np.sign(field.pole_sign))
+    gravity = SphericalHarmonicGravity.zonal(mu_m3s2, field.reference_radius_m,
+                                             {2: field.c20, 3: field.c30})
+    return BodyFixedGravity(gravity, fixed_rotation(np.diag([1.0, sign, sign])))
 
 
 def zonal_frozen_correction(a_m, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s, field, sun_pointing=True):

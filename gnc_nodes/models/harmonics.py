@@ -52,7 +52,7 @@ from gnc_nodes.models.hill import AccelerationTerm, body_rotation
 
 __all__ = ["solid_harmonics", "differentiate_coefficients", "normalization_factor",
            "polyhedron_harmonic_coefficients", "brillouin_radius", "SphericalHarmonicGravity",
-           "BodyFixedGravity", "spin_about_hill_z"]
+           "BodyFixedGravity", "spin_about_hill_z", "fixed_rotation"]
 
 
 # ----------------------------------------------------------------------------- recursion
@@ -260,6 +260,18 @@ class SphericalHarmonicGravity(GravityModel):
         return (f"SphericalHarmonicGravity(mu={self.mu!r}, reference_radius="
                 f"{self.reference_radius!r}, degree={self.degree})")
 
+    @classmethod
+    def zonal(cls, mu, reference_radius, unnormalized_zonals, central=False):
+        """Axisymmetric field from unnormalised zonal coefficients {n: C_n0} (C20 = −J2), e.g.
+        the J2 + J3 model of Takahashi Eqs. (3.3)-(3.4); without ``central`` the point-mass
+        term is left out (C̄00 = 0), the perturbation only."""
+        degree = max(int(n) for n in unnormalized_zonals)
+        c_bar = np.zeros((degree + 1, degree + 1))
+        c_bar[0, 0] = 1.0 if central else 0.0
+        for n, c_n0 in unnormalized_zonals.items():
+            c_bar[int(n), 0] = float(c_n0) / normalization_factor(int(n), 0)
+        return cls(mu, reference_radius, c_bar, np.zeros_like(c_bar))
+
     def truncated(self, degree):
         """The same field to a lower degree and order."""
         d = int(degree) + 1
@@ -311,6 +323,13 @@ def spin_about_hill_z(spin_rate_rad_s, spin_angle_at_epoch_rad=0.0):
     relative to the Hill frame) and :class:`gnc_nodes.models.hill.DegreeTwoGravity`.
     """
     return lambda t, orbit: body_rotation(spin_rate_rad_s, t, spin_angle_at_epoch_rad)
+
+
+def fixed_rotation(rotation_hill_from_body):
+    """Rotation callable (t, orbit) -> the constant R_HB (3, 3), for a body whose field is
+    axisymmetric about its pole (spin irrelevant) or that does not turn in the Hill frame."""
+    rot = np.array(rotation_hill_from_body, dtype=float)
+    return lambda t, orbit: rot
 
 
 class BodyFixedGravity(AccelerationTerm):
