@@ -91,7 +91,8 @@ def _print_summary(run_dir: Path, summary: dict) -> None:
 ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point",
             "descent-covariance": "gnc_nodes.analysis.covariance_maps",
             "stability-map": "gnc_nodes.analysis.stability_maps"}  # imported only when asked for
-REPRODUCTIONS = {"apophis-filters": "gnc_nodes.experiments.apophis_filters"}
+REPRODUCTIONS = {"apophis-filters": "gnc_nodes.experiments.apophis_filters",
+                 "terminator-orbits": "gnc_nodes.experiments.terminator_orbits"}
 
 
 def main(argv=None) -> int:
@@ -144,8 +145,9 @@ def main(argv=None) -> int:
     p_repro = sub.add_parser("reproduce", help="published-result reproductions: "
                              + ", ".join(REPRODUCTIONS))
     p_repro.add_argument("experiment", choices=sorted(REPRODUCTIONS),
-                         help="apophis-filters: Vetrisano (2016) Table 12 filter Monte Carlo "
-                              "(gnc reproduce <experiment> --help)")
+                         help="apophis-filters: Vetrisano (2016) Table 12 filter Monte Carlo; "
+                              "terminator-orbits: Takahashi (2022) Ch. 3 frozen terminator "
+                              "orbits (gnc reproduce <experiment> --help)")
     p_bench = sub.add_parser("bench", help="benchmarks: gravity models and the full graph")
     p_bench.add_argument("--hours", type=float, default=24.0, help="simulated hours of the "
                          "Itokawa hovering graph benchmark")

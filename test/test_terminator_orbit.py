@@ -13,40 +13,20 @@ import pytest
 from scipy.optimize import brentq
 
 from gnc_nodes.analysis.terminator_plots import plot_terminator_orbit_3d
+from gnc_nodes.experiments import terminator_orbits as ex
 from gnc_nodes.flight import terminator_orbit as to
-from gnc_nodes.models.hill import (HillFrameDynamics, KeplerOrbit, PointMassGravity, SolarRadiationPressure,
-                                   SolarTide)
+from gnc_nodes.models.hill import KeplerOrbit
+from gnc_nodes.models.small_bodies import BENNU_CH3, MU_SUN_IAU_M3S2
 
-#: Tab. 3.1 (notes §1.6).
-MU = 5.2
-R0 = 246.0
-B = 62.0
-RHO = 0.4
-A_AST = 1.126 * to.AU_M
-
-
-def chapter3_dynamics(eccentricity=0.0, rtol=1e-10, atol=1e-12):
-    """Tab. 3.1 dynamics: KeplerOrbit(A = 1.126 AU, E) + point mass + solar tide + SRP."""
-    orbit = KeplerOrbit(A_AST, eccentricity, to.MU_SUN_IAU_M3S2)
-    srp_1au = to.srp_acceleration(B, to.AU_M, RHO)
-    terms = [PointMassGravity(MU), SolarTide(to.MU_SUN_IAU_M3S2), SolarRadiationPressure(srp_1au, to.AU_M)]
-    return HillFrameDynamics(orbit, terms, rtol, atol)
-
-
-def onboard_inputs(dynamics, t=0.0):
-    """(a_SRP [m/s²], Ḟ [rad/s]) at time t: what the spacecraft knows of SRP and the frame."""
-    state = dynamics.orbit.state(t)
-    return to.srp_acceleration(B, state.radius_m, RHO), state.anomaly_rate_rad_s
-
-
-def period(a_m):
-    return 2.0 * math.pi * math.sqrt(a_m**3 / MU)
-
-
-def per_orbit_means(values, samples_per_orbit):
-    """Means over consecutive orbits of (k·n + 1, ...) samples (the last sample dropped)."""
-    v = np.asarray(values)[:-1]
-    return v.reshape(-1, samples_per_orbit, *v.shape[1:]).mean(axis=1)
+MU = ex.MU
+R0 = BENNU_CH3.mean_radius_m
+B = ex.MASS_TO_AREA
+RHO = ex.REFLECTIVITY
+A_AST = ex.ASTEROID_SMA_M
+chapter3_dynamics = ex.chapter3_dynamics
+onboard_inputs = ex.onboard_inputs
+period = ex.period_s
+per_orbit_means = ex.per_orbit_means
 
 
 # ----------------------------------------------------------------------------- A2
@@ -55,11 +35,11 @@ def test_a2_tab31_offset_strength_angle_and_eccentricity():
     (±0.1 m); Λ = 84.37°, e = cos Λ = 0.0982 (notes' derived values, ±0.01°, ±1e-4)."""
     a_srp = to.srp_acceleration(B, A_AST, RHO)
     assert a_srp == pytest.approx(8.12e-8, rel=1e-3)  # notes §1.4 [DERIVED]
-    frame_rate = KeplerOrbit(A_AST, 0.0, to.MU_SUN_IAU_M3S2).state(0.0).anomaly_rate_rad_s
+    frame_rate = KeplerOrbit(A_AST, 0.0, MU_SUN_IAU_M3S2).state(0.0).anomaly_rate_rad_s
     lam = to.srp_strength_angle(1000.0, MU, a_srp, frame_rate)
     # Eq. (3.15) as printed, from P0, ρ, B, A and E: the same angle.
     printed = math.atan(3 * (1 + RHO) * to.SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2 * to.AU_M**2 / (2 * B)
-                        * math.sqrt(1000.0 / (MU * to.MU_SUN_IAU_M3S2 * A_AST)))
+                        * math.sqrt(1000.0 / (MU * MU_SUN_IAU_M3S2 * A_AST)))
     assert lam == pytest.approx(printed, rel=1e-12)
     assert math.degrees(lam) == pytest.approx(84.37, abs=0.01)
     e = math.cos(lam)
@@ -173,8 +153,7 @@ def test_fig_3_10_optimal_offset_gives_smallest_eccentricity_drift():
     for name, x0 in offsets.items():
         d = to.design_terminator_orbit(a_m, MU, a_srp, frame_rate, method="offset", offset_m=x0)
         _, traj, _ = to.propagate_samples(dyn, d.state, 0.0, times)
-        e_means = per_orbit_means(to.osculating_elements(traj, MU, frame_rate, offset_m=x0)["e_vec"], n)
-        drift[name] = float(np.max(np.linalg.norm(e_means - e_means[0], axis=1)))
+        drift[name] = ex.eccentricity_drift(traj, frame_rate, x0, n)
     assert min(drift, key=drift.get) == "optimal", drift
     assert drift["optimal"] < 0.1 * drift["zero"], drift
 
@@ -187,16 +166,11 @@ def test_section_3_3_4_four_cases_at_3km():
     Measure: as Fig. 3.10's, max over orbits of |⟨e⟩_k − ⟨e⟩_1| about each case's offset.
     Measured: 0.205, 0.058, 0.025, 0.0039; SMA about R for a = 3.12 km: 3007 m.
     """
+    cases = ex.four_cases(3000.0, orbits=10, samples_per_orbit=200)
+    drift = [cases[m][0] for m in to.METHODS]
     dyn = chapter3_dynamics()
     a_srp, frame_rate = onboard_inputs(dyn)
     n = 200
-    drift = []
-    for method in ("none", "offset", "algorithm1", "algorithm2"):
-        d = to.design_terminator_orbit(3000.0, MU, a_srp, frame_rate, method=method)
-        times = np.linspace(0.0, 10 * period(3000.0), 10 * n + 1)
-        _, traj, _ = to.propagate_samples(dyn, d.state, 0.0, times)
-        e_means = per_orbit_means(to.osculating_elements(traj, MU, frame_rate, offset_m=d.offset_m)["e_vec"], n)
-        drift.append(float(np.max(np.linalg.norm(e_means - e_means[0], axis=1))))
     assert drift == sorted(drift, reverse=True), drift
     assert drift[3] < 0.1 * drift[1], drift
     d = to.design_terminator_orbit(3120.0, MU, a_srp, frame_rate)
@@ -209,7 +183,7 @@ def test_section_3_3_4_four_cases_at_3km():
 # ----------------------------------------------------------------------------- E = 0.6
 #: The thesis gives no SMA for Figs. 3.15–3.18. a = 1.4 km is the value for which its own
 #: estimate ΔR ≈ −0.13 km (Eqs. 3.83–3.84 at perihelion) comes out: −0.124 km.
-ECCENTRIC_SMA_M = 1400.0
+ECCENTRIC_SMA_M = ex.ECCENTRIC_SMA_M
 
 
 def test_eq_3_83_3_84_radius_shift_estimate_for_the_eccentric_case():
@@ -424,3 +398,15 @@ def test_plot_terminator_orbit_3d_writes_png(tmp_path):
                                    extra=[(traj0[:, :3], "no offset correction")])
     assert out.is_file() and out.stat().st_size > 10_000
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_gnc_reproduce_terminator_orbits_prints_table_and_writes_plots(tmp_path, capsys):
+    """`gnc reproduce terminator-orbits`: the A2 values, the four §3.3.4 cases (decreasing
+    drift) and the E = 0.6 outcome (no offset escapes, Algorithm 2 stays), plus two PNGs."""
+    from gnc_nodes.cli import main
+    assert main(["reproduce", "terminator-orbits", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "x0* = 14.43 m" in text
+    assert "none        escapes" in text and "algorithm2  stays" in text
+    for name in ("terminator_3km.png", "terminator_e06_year.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -59,6 +59,8 @@ from scipy.optimize import root
 
 from gnc_nodes.models.harmonics import BodyFixedGravity, SphericalHarmonicGravity, fixed_rotation
 from gnc_nodes.models.hill import AU_M, solve_kepler
+from gnc_nodes.models.small_bodies import MU_SUN_IAU_M3S2
+from gnc_nodes.models.srp import SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2, cannonball_acceleration_1au
 
 __all__ = [
     "SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2", "MU_SUN_IAU_M3S2", "AU_M",
@@ -69,11 +71,6 @@ __all__ = [
     "refine_periodic_orbit", "METHODS", "ZonalField", "zonal_gravity",
     "zonal_frozen_correction", "averaged_element_rates",
 ]
-
-#: P0, solar radiation pressure at 1 AU as Takahashi §2.1 prints it [N/m²] (notes §1.4).
-SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2 = 4.56e-6
-#: IAU solar GM [m³/s²]; Takahashi prints none (notes §1.6 uses this value).
-MU_SUN_IAU_M3S2 = 1.32712440018e20
 
 #: Initial-condition methods, the four cases of §3.3.4 (Fig. 3.11):
 #: "none" case 1 (no offset, e = cos Λ); "offset" case 2 (x0*, e = cos Λ);
@@ -88,7 +85,8 @@ def srp_acceleration(mass_to_area_kg_m2, sun_distance_m, reflectivity=0.4,
 
     Tab. 3.1 (B = 62 kg/m², ρ = 0.4, d = 1.126 AU) gives 8.12e-8 m/s² (notes §1.4).
     """
-    return pressure_1au_n_m2 * (1.0 + reflectivity) / mass_to_area_kg_m2 * (au_m / sun_distance_m) ** 2
+    return (cannonball_acceleration_1au(mass_to_area_kg_m2, reflectivity, pressure_1au_n_m2)
+            * (au_m / sun_distance_m) ** 2)
 
 
 def srp_strength_angle(a_m, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s):
