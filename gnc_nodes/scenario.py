@@ -47,6 +47,9 @@ class BodyConfig(_Strict):
     density_kg_m3: Positive = 1900.0
     spin_period_s: Positive = 43675.2
     gm_m3_s2: NonNegative = 0.0
+    frame: Literal["body_fixed", "hill"] = "body_fixed"
+    orbit: str = ""                       # frame hill: a name in gnc_nodes.models.hill.HILL_ORBITS
+    srp_accel_1au_m_s2: NonNegative = 0.0  # frame hill: spacecraft SRP acceleration at 1 AU
 
     @field_validator("semi_axes_m")
     @classmethod
@@ -246,7 +249,8 @@ def body_parameters(s: Scenario, base_dir: Path) -> dict:
     return {"body.name": b.name, "body.model": b.model, "body.semi_axes_m": b.semi_axes_m,
             "body.shape_file": resolve_shape_file(s, base_dir) if b.shape_file else "",
             "body.density_kg_m3": b.density_kg_m3, "body.spin_period_s": b.spin_period_s,
-            "body.gm_m3_s2": b.gm_m3_s2}
+            "body.gm_m3_s2": b.gm_m3_s2, "body.frame": b.frame, "body.orbit": b.orbit,
+            "body.srp_accel_1au_m_s2": b.srp_accel_1au_m_s2}
 
 
 class ExpandedScenario(BaseModel):

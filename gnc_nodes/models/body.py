@@ -18,6 +18,9 @@ from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
 from gnc_nodes.models.shape import Ellipsoid, Polyhedron
 
 BODY_MODELS = ("ellipsoid", "polyhedron", "point_mass")
+#: Frames the spacecraft state can be flown in: the body-fixed rotating frame of Broschart
+#: 2006 Eq. 2.14, or the asteroid's Hill frame on its heliocentric orbit (gnc_nodes.models.hill).
+BODY_FRAMES = ("body_fixed", "hill")
 
 
 @dataclass
@@ -28,18 +31,39 @@ class SmallBody:
     gravity: object
     spin_rate: float  # [rad/s] about body +z
     dynamics: RotatingBodyDynamics
+    frame: str = "body_fixed"
+    #: frame == "hill": the Hill-frame dynamics without control (HillFrameDynamics); the body
+    #: frame turns about the Hill +z at spin_rate and coincides with it at t = 0
+    #: (:func:`gnc_nodes.models.hill.body_rotation`).
+    hill_dynamics: object = None
 
     @property
     def gm(self) -> float:
         return float(self.gravity.mu)
 
+    def body_from_frame(self, t: float) -> np.ndarray:
+        """R (3, 3) with r_body = R r_frame at time t [s] (identity in the body-fixed frame)."""
+        if self.frame == "body_fixed":
+            return np.eye(3)
+        from gnc_nodes.models.hill import body_rotation
+        return body_rotation(self.spin_rate, t).T
+
 
 def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.5),
               shape_file: str = "", density_kg_m3: float = 1900.0, spin_period_s: float = 43675.2,
-              gm_m3_s2: float = 0.0, radius_m: float = 0.0) -> SmallBody:
-    """Build the body; raises ValueError / FileNotFoundError with a specific message."""
+              gm_m3_s2: float = 0.0, radius_m: float = 0.0, frame: str = "body_fixed",
+              orbit: str = "", srp_accel_1au_m_s2: float = 0.0) -> SmallBody:
+    """Build the body; raises ValueError / FileNotFoundError with a specific message.
+
+    frame "hill" also builds ``hill_dynamics`` for the heliocentric ``orbit`` (a name in
+    :data:`gnc_nodes.models.hill.HILL_ORBITS`): point mass μ, C20/C22 of the ellipsoid
+    semi-axes on the body spinning about Hill +z, solar tide and, if srp_accel_1au_m_s2 > 0
+    [m/s²], SRP along +x̂ scaled by (1 AU / r)².
+    """
     if model not in BODY_MODELS:
         raise ValueError(f"unknown body model {model!r}; expected one of {', '.join(BODY_MODELS)}")
+    if frame not in BODY_FRAMES:
+        raise ValueError(f"unknown body frame {frame!r}; expected one of {', '.join(BODY_FRAMES)}")
     if spin_period_s <= 0:
         raise ValueError("spin_period_s must be > 0")
     spin_rate = 2.0 * math.pi / spin_period_s
@@ -58,8 +82,14 @@ def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.
         shape = Ellipsoid(a, b, c) if radius_m <= 0 else Ellipsoid(radius_m, radius_m, radius_m)
         mu = gm_m3_s2 if gm_m3_s2 > 0 else EllipsoidGravity(a, b, c, density_kg_m3).mu
         gravity = PointMassGravity(mu)
+    hill_dynamics = None
+    if frame == "hill":
+        from gnc_nodes.models.hill import hill_dynamics_for_body
+        hill_dynamics = hill_dynamics_for_body(orbit, float(gravity.mu), tuple(semi_axes_m),
+                                               spin_rate, srp_accel_1au_m_s2)
     return SmallBody(name=name, model=model, shape=shape, gravity=gravity, spin_rate=spin_rate,
-                     dynamics=RotatingBodyDynamics(gravity, spin_rate))
+                     dynamics=RotatingBodyDynamics(gravity, spin_rate), frame=frame,
+                     hill_dynamics=hill_dynamics)
 
 
 def radial_altitude(body: SmallBody, r: np.ndarray) -> np.ndarray:

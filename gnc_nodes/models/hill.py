@@ -34,7 +34,7 @@ and the batched sigma-point propagation are shared. The asteroid orbit is any ob
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -517,3 +517,24 @@ def apophis_dynamics(mean_anomaly_at_epoch_rad=0.0, srp_accel_1au_m_s2=None,
         terms.append(SolarRadiationPressure(accel))
     terms.extend(extra_terms)
     return HillFrameDynamics(asteroid.orbit(mean_anomaly_at_epoch_rad), terms, rtol, atol)
+
+
+#: Heliocentric orbits a scenario can put its body on (``body.orbit``), by name.
+HILL_ORBITS = {"apophis": APOPHIS}
+
+
+def hill_dynamics_for_body(orbit, mu_m3s2, semi_axes_m, spin_rate_rad_s, srp_accel_1au_m_s2=0.0,
+                           rtol=1e-10, atol=1e-12):
+    """Hill-frame dynamics of a scenario body (``gnc_nodes.models.body.make_body`` frame "hill").
+
+    orbit: a name in :data:`HILL_ORBITS` (its Kepler elements, epoch at perihelion); the body's
+    own μ [m³/s²], ellipsoid semi-axes [m] (C20/C22) and spin rate [rad/s] replace the preset's.
+    """
+    if orbit not in HILL_ORBITS:
+        raise ValueError(f"body.orbit {orbit!r}: expected one of {', '.join(sorted(HILL_ORBITS))}")
+    asteroid = replace(HILL_ORBITS[orbit], mu_m3s2=float(mu_m3s2),
+                       semi_axes_m=tuple(float(a) for a in semi_axes_m),
+                       spin_rate_rad_s=float(spin_rate_rad_s))
+    return apophis_dynamics(srp_accel_1au_m_s2=srp_accel_1au_m_s2,
+                            include_srp=srp_accel_1au_m_s2 > 0, asteroid=asteroid,
+                            rtol=rtol, atol=atol)
