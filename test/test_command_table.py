@@ -83,6 +83,13 @@ def test_sphere_and_alternative_time_event():
         row["alternative"] = {"type": "time", "after_previous_burn_s": t_alt}
         pred = _executor([row]).predict(0.0, x0)
         assert pred.source == source and pred.time_s == pytest.approx(expected, abs=2e-3)
+    # A time trigger beyond the surface-search horizon is still the event (no contingency),
+    # and one already past fires at the update time, flagged late.
+    row = hover_row(0.0, event={"type": "time", "after_previous_burn_s": 5 * DAY})
+    far = _executor([row], horizon_s=DAY).predict(0.0, x0)
+    assert far.source == "primary" and far.time_s == 5 * DAY and not far.late
+    late = _executor([row]).predict(6 * DAY, x0)
+    assert late.time_s == 6 * DAY and late.late
 
 
 # ----------------------------------------------------------------------------- table walk

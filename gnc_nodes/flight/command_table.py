@@ -301,7 +301,7 @@ class CommandTableExecutor:
     predictor(x (6,), t0, t1) -> x (6,): propagates the estimate (default: the guidance
     dynamics' ``propagate``; pass the filter's model for the thesis's split); last_burn_time_s:
     t_prev at the start; last_transfer_duration_s: Δt_prev at the start; horizon_s: how far the
-    prediction looks for events; sample_step_s: the grid on which sign changes are sought (a
+    prediction looks for surface crossings (time triggers are always honoured); sample_step_s: the grid on which sign changes are sought (a
     − → + → − pair inside one step is missed), each bracket refined by Brent's method to
     time_tol_s; contingency_delay_s (2.5 δt); toi_designer(t, x) -> (r_TO (3,), v_TO (3,)) for
     terminator-orbit rows; tpbvp_options: keyword arguments of :func:`solve_tpbvp`.
@@ -410,11 +410,8 @@ class CommandTableExecutor:
             if ev is None:
                 continue
             if isinstance(ev, TimeEvent):
-                tau = self._time_event_epoch(ev)
-                if tau < t0:
-                    timed.append((t0, source, True))
-                elif tau <= t_limit:
-                    timed.append((tau, source, False))
+                tau = self._time_event_epoch(ev)     # known in advance: never "missed",
+                timed.append((max(tau, t0), source, tau < t0))    # even beyond the horizon
             else:
                 surfaces[source] = self.surface_function(ev, t0)
         backup = self.surface_function(row.backup, t0) if row.backup is not None else None
