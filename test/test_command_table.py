@@ -275,3 +275,60 @@ def test_all_problems_reported_at_once():
         ct.load_command_table(rows)
     assert len(err.value.problems) >= 2
     assert err.value.problems[0].startswith("rows.0.") and err.value.problems[-1].startswith("rows.1.")
+
+
+# ----------------------------------------------------------------------------- Tab. 6.6
+R_BENNU = 246.0
+
+
+def test_tab_6_6_with_a_policy_campaign():
+    """Tab. 6.6 form: the 15 rows validate with a policy row type for the RL campaigns (rows
+    10-12: '|r| − 3R = 0 or t = t_prev + Δt_prev', ≤ 200 steps). A stand-in policy hops on the
+    5R sphere at az = 180° (+15° elevation per 3-h hop) and reports its terminal state at the
+    3rd step: the row ends there, every step fires on the time alternative at t_prev + Δt_prev
+    (exactly), each hop lands on its target (TPBVP miss < 1e-5 m), and the next row follows."""
+    r5 = 5 * R_BENNU
+    steps = []
+
+    def hop(t, x):
+        el = math.radians(15.0 * (len(steps) + 1))
+        steps.append(t)
+        return [-r5 * math.cos(el), 0.0, r5 * math.sin(el)], 3 * 3600.0, len(steps) == 3
+
+    campaign = {"event": {"type": "sphere", "radius_m": 3 * R_BENNU},
+                "alternative": {"type": "time", "after_previous_burn_s": "previous_transfer"},
+                "maneuver": {"type": "policy", "policy": "hop"}, "repetitions": 200}
+    rows = [{"event": {"type": "time", "after_previous_burn_s": 0.0},
+             "maneuver": {"type": "transfer", "target_m": [-r5, 0, 0], "duration_s": 6 * 3600.0}},
+            campaign,
+            {"event": {"type": "time", "after_previous_burn_s": "previous_transfer"},
+             "maneuver": {"type": "hover", "point_m": [-r5, 0, 0], "duration_s": 6 * 3600.0}}]
+    tab_6_6 = ([hover_row(x, reps, target=tgt, duration=DAY) for x, reps, tgt in (
+        (-10 * KM, 10, None), (-10 * KM, 1, [-8 * KM, 0, 0]), (-8 * KM, 10, None),
+        (-8 * KM, 1, [-6 * KM, 0, 0]), (-6 * KM, 10, None), (-6 * KM, 1, [-4 * KM, 0, 0]),
+        (-4 * KM, 10, None), (-4 * KM, 1, [-r5, 0, 0]))]
+        + [{"event": {"type": "transfer_plane", "from_m": [-4 * KM, 0, 0], "to_m": [-r5, 0, 0]},
+            "maneuver": {"type": "transfer", "target_m": [-r5, 0, 0], "duration_s": 6 * 3600.0}}]
+        + [dict(campaign, maneuver={"type": "policy", "policy": f"rl_az{az}"}) for az in (180, 135, 225)]
+        + [{"event": {"type": "time", "after_previous_burn_s": "previous_transfer"}, "maneuver": m}
+           for m in ({"type": "transfer", "target_m": "terminator_orbit", "duration_s": 6 * 3600.0},
+                     {"type": "correction", "target_m": "terminator_orbit", "duration_s": 4 * 3600.0},
+                     {"type": "toi"})])
+    assert len(ct.load_command_table(tab_6_6).rows) == 15
+    with pytest.raises(ValueError, match=r"policies \['rl_az135', 'rl_az180', 'rl_az225'\]"):
+        ct.CommandTableExecutor(tab_6_6, bennu_guidance(), toi_designer=lambda t, x: (x[:3], x[3:]))
+
+    dyn = bennu_guidance()
+    ex = ct.CommandTableExecutor(rows, dyn, policies={"hop": hop}, last_burn_time_s=0.0,
+                                 sample_step_s=1800.0, horizon_s=DAY)
+    t, x, burns = 0.0, np.array([-2 * KM, 100.0, 0, 0, 0, 0]), []
+    while not ex.done:
+        pred, burn = ex.step(t, x)
+        burns.append(burn)
+        t, x = pred.time_s, pred.state.copy()
+        x[3:] += burn.delta_v_m_s
+        assert burn.solution.residual_m < 1e-5
+    assert [b.row_index for b in burns] == [0, 1, 1, 1, 2]
+    assert [b.source for b in burns[1:4]] == ["alternative"] * 3
+    assert np.diff([b.time_s for b in burns]).tolist() == [6 * 3600.0, 3 * 3600.0, 3 * 3600.0, 3 * 3600.0]
+    assert len(steps) == 3

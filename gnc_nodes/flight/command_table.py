@@ -33,7 +33,8 @@ Manoeuvres: ``hover`` (transfer back to a point over a duration), ``transfer`` a
 ``correction`` (to a point, or to the terminator-orbit insertion point ``"terminator_orbit"``),
 ``approach`` (the E1 rule, Eq. 6.6: on repetition i of N, target x_{i+1} = x_i + (x_goal −
 x_i)/(N − i + 1) on the x-axis), ``toi`` (terminator orbit insertion: match the designed orbit
-velocity). Transfers are designed by :func:`gnc_nodes.flight.tpbvp.solve_tpbvp` on the
+velocity), ``policy`` (an external decision policy, e.g. the RL hopping of Tab. 6.6, picks the
+target and transfer time at each step). Transfers are designed by :func:`gnc_nodes.flight.tpbvp.solve_tpbvp` on the
 guidance dynamics from the predicted state at the event.
 
 SI units (m, s) in the Hill frame of :mod:`gnc_nodes.models.hill`.
@@ -51,7 +52,8 @@ from gnc_nodes.flight.tpbvp import TransferSolution, solve_tpbvp
 
 __all__ = ["TimeEvent", "PlaneEvent", "CoordinateEvent", "SphereEvent",
            "AccelerationPlaneEvent", "TransferPlaneEvent", "HoverManeuver", "TransferManeuver",
-           "CorrectionManeuver", "ApproachManeuver", "TerminatorOrbitInsertion", "CommandRow",
+           "CorrectionManeuver", "ApproachManeuver", "TerminatorOrbitInsertion", "PolicyManeuver",
+           "CommandRow",
            "CommandTable", "CommandTableError", "load_command_table", "approach_target_x",
            "EventPrediction", "BurnCommand", "CommandTableExecutor",
            "DEFAULT_CONTINGENCY_DELAY_S"]
@@ -178,8 +180,20 @@ class TerminatorOrbitInsertion(_Strict):
     type: Literal["toi"]
 
 
+class PolicyManeuver(_Strict):
+    """A decision policy picks each transfer (Tab. 6.6 rows 10-12, the RL campaigns).
+
+    ``policy`` names a callable given to the executor, policy(t, x) -> (target_m (3,),
+    duration_s, finished); the row's repetitions are the step limit (Tab. 6.6: ≤ 200) and the
+    row also ends after a step the policy marks ``finished`` (its terminal state).
+    """
+
+    type: Literal["policy"]
+    policy: Annotated[str, Field(min_length=1)]
+
+
 Maneuver = Annotated[Union[HoverManeuver, TransferManeuver, CorrectionManeuver, ApproachManeuver,
-                           TerminatorOrbitInsertion], Field(discriminator="type")]
+                           TerminatorOrbitInsertion, PolicyManeuver], Field(discriminator="type")]
 
 
 class CommandRow(_Strict):
@@ -304,16 +318,22 @@ class CommandTableExecutor:
     prediction looks for surface crossings (time triggers are always honoured); sample_step_s: the grid on which sign changes are sought (a
     − → + → − pair inside one step is missed), each bracket refined by Brent's method to
     time_tol_s; contingency_delay_s (2.5 δt); toi_designer(t, x) -> (r_TO (3,), v_TO (3,)) for
-    terminator-orbit rows; tpbvp_options: keyword arguments of :func:`solve_tpbvp`.
+    terminator-orbit rows; policies: name -> policy(t, x) -> (target (3,), duration_s,
+    finished) for ``policy`` rows; tpbvp_options: keyword arguments of :func:`solve_tpbvp`.
     """
 
     def __init__(self, table, guidance_dynamics, predictor=None, *, last_burn_time_s=None,
                  last_transfer_duration_s=None, horizon_s=10 * 86400.0, sample_step_s=3600.0,
                  time_tol_s=1e-3, contingency_delay_s=DEFAULT_CONTINGENCY_DELAY_S,
-                 toi_designer: Optional[Callable] = None, tpbvp_options=None):
+                 toi_designer: Optional[Callable] = None, policies=None, tpbvp_options=None):
         self.table = table if isinstance(table, CommandTable) else load_command_table(table)
         if self.table.needs_toi_designer and toi_designer is None:
             raise ValueError("the table has terminator-orbit rows: pass toi_designer(t, x) -> (r, v)")
+        self.policies = dict(policies or {})
+        missing = sorted({r.maneuver.policy for r in self.table.rows
+                          if isinstance(r.maneuver, PolicyManeuver)} - set(self.policies))
+        if missing:
+            raise ValueError(f"the table uses policies {missing}: pass them in policies=")
         self.dynamics = guidance_dynamics
         self.predictor = predictor if predictor is not None else guidance_dynamics.propagate
         self.last_burn_time_s = last_burn_time_s
@@ -478,6 +498,7 @@ class CommandTableExecutor:
         man = row.maneuver
         t_b = float(prediction.time_s)
         x_m = np.asarray(prediction.state, float).reshape(6)
+        finished = False                  # a policy row's terminal step ends the row early
         if isinstance(man, TerminatorOrbitInsertion):
             _, v_to = self.toi_designer(t_b, x_m)
             burn = BurnCommand(t_b, np.asarray(v_to, float) - x_m[3:], None, None, self.row_index,
@@ -486,6 +507,12 @@ class CommandTableExecutor:
         else:
             if isinstance(man, HoverManeuver):
                 target = np.asarray(man.point_m, float)
+            elif isinstance(man, PolicyManeuver):
+                target, policy_duration, finished = self.policies[man.policy](t_b, x_m.copy())
+                target = np.asarray(target, float).reshape(3)
+                if not policy_duration > 0:
+                    raise ValueError(f"policy {man.policy!r} returned a transfer time "
+                                     f"{policy_duration} s (must be > 0)")
             elif isinstance(man, ApproachManeuver):
                 target = np.array([approach_target_x(x_m[0], man.goal_x_m, row.repetitions,
                                                      self.repetition), 0.0, 0.0])
@@ -493,7 +520,7 @@ class CommandTableExecutor:
                 target = np.asarray(self.toi_designer(t_b, x_m)[0], float)
             else:
                 target = np.asarray(man.target_m, float)
-            duration = man.duration_s
+            duration = policy_duration if isinstance(man, PolicyManeuver) else man.duration_s
             sol = solve_tpbvp(self.dynamics, x_m[:3], t_b, target, t_b + duration,
                               v_before_m_s=x_m[3:], **self.tpbvp_options)
             burn = BurnCommand(t_b, sol.delta_v_m_s, target, t_b + duration, self.row_index,
@@ -502,7 +529,7 @@ class CommandTableExecutor:
         self.last_burn_time_s = t_b
         self.last_transfer_duration_s = duration
         self.repetitions_done += 1
-        if self.repetitions_done >= row.repetitions:
+        if finished or self.repetitions_done >= row.repetitions:
             self.row_index += 1
             self.repetitions_done = 0
         return burn
