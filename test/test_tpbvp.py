@@ -180,3 +180,26 @@ def test_tco_hovering_dv_per_burn_is_the_srp_plus_tide_integral():
     # bench/bench_tpbvp_hovering.py.
     total_10_months = dvs[0] + 149 * dvs[-1]
     assert total_10_months == pytest.approx(3.368, rel=0.05)
+
+
+def test_homotopy_term_blends_models_and_its_partials():
+    """The continuation dynamics f + w(f_CW − f): at w = 1 it is exactly CW + seed forcing
+    (1e-20 m/s² absolute), and its analytic partials match central differences (1e-6 relative;
+    steps 1 m, 1e-5 m/s)."""
+    dyn = bennu_guidance()
+    n = dyn.orbit.mean_motion_rad_s
+    seed = np.array([8e-8, 1e-9, -2e-9])
+    x = np.array([-2000.0, 500.0, 300.0, 0.01, -0.02, 0.005])
+    full = dyn.with_terms(tp.HomotopyTerm(dyn, n, seed, 1.0))
+    cw = tp.cw_matrix(n) @ x
+    assert np.max(np.abs(full.acceleration(0.0, x[None])[0] - (cw[3:] + seed))) < 1e-20
+    half = dyn.with_terms(tp.HomotopyTerm(dyn, n, seed, 0.5))
+    jac = half.jacobian(0.0, x)
+    steps = np.array([1.0, 1.0, 1.0, 1e-5, 1e-5, 1e-5])
+    fd = np.empty((3, 6))
+    for k in range(6):
+        e = np.zeros(6)
+        e[k] = steps[k]
+        fd[:, k] = (half.acceleration(0.0, (x + e)[None])[0]
+                    - half.acceleration(0.0, (x - e)[None])[0]) / (2 * steps[k])
+    assert np.max(np.abs(jac[3:] - fd)) < 1e-6 * np.max(np.abs(jac[3:]))
