@@ -162,6 +162,8 @@ def main(argv=None) -> int:
             if info["guidance_mode"] == "translation":
                 legs = float(info["leg_end_times_s"][-1]) - scenario.start_time_s
                 what = f"{len(info['waypoints_m'])} legs over {legs:.0f} s"
+            elif info["guidance_mode"] == "coast":
+                what = f"no control, {info['body_frame']} frame"
             else:
                 what = f"ZVS {info['zvs_type']}, h0 = {info['altitude_target_m']:.1f} m"
             print(f"{args.scenario}: valid ({len(expanded.node_params)} nodes, "

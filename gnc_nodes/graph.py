@@ -68,6 +68,16 @@ NODE_SPECS: dict[str, NodeSpec] = {
                     "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment"},
         description="Navigation camera: direction from the body centre to the spacecraft.",
     ),
+    "feature_camera": NodeSpec(
+        executable="feature_camera",
+        namespaced=True,
+        publishes={"/{sc}/feature_camera/measurements": "gnc_msgs/msg/RangeAnglesArray",
+                   ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
+        subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
+                    "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment"},
+        description="Hill-frame camera + LIDAR: angles to the centroid of the visible surface "
+                    "features and the range to the surface along that line (Vetrisano 2016).",
+    ),
     "nav_filter": NodeSpec(
         executable="nav_filter",
         namespaced=True,
@@ -76,8 +86,9 @@ NODE_SPECS: dict[str, NodeSpec] = {
         subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
                     "/{sc}/lidar/ranges": "gnc_msgs/msg/AltimeterRangeArray",
                     "/{sc}/navcam/observations": "gnc_msgs/msg/OpticalObservationArray",
+                    "/{sc}/feature_camera/measurements": "gnc_msgs/msg/RangeAnglesArray",
                     "/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand"},
-        description="Onboard EKF on body-fixed position and velocity.",
+        description="Onboard estimator (EKF, UKF, EHF, UHF) on position and velocity.",
     ),
     "guidance": NodeSpec(
         executable="guidance",
@@ -87,7 +98,7 @@ NODE_SPECS: dict[str, NodeSpec] = {
                    ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
         subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
                     "/{sc}/nav/estimate": "gnc_msgs/msg/NavEstimate"},
-        description="GDTS hovering guidance with an altitude dead-band and fixed-duration burns.",
+        description="Hovering (GDTS), sliding descent, way-point translation or coasting.",
     ),
     "bag_player": NodeSpec(
         executable="bag_player",
@@ -127,7 +138,8 @@ def recorded_topics(nodes: list[str], spacecraft: str) -> dict[str, str]:
 
 
 #: nav_filter's sensor inputs: it subscribes only to the sensors of its ``sensors`` parameter
-FILTER_SENSOR_TOPICS = {"lidar": "/{sc}/lidar/ranges", "navcam": "/{sc}/navcam/observations"}
+FILTER_SENSOR_TOPICS = {"lidar": "/{sc}/lidar/ranges", "navcam": "/{sc}/navcam/observations",
+                        "feature_camera": "/{sc}/feature_camera/measurements"}
 
 
 def subscriptions(name: str, filter_sensors=None) -> list[str]:

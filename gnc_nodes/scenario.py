@@ -72,6 +72,10 @@ class TruthParams(_Strict):
     integrator_atol: Positive = Field(1e-9, alias="integrator.atol")
     escape_radius_m: Positive = 20000.0
     ack_timeout_s: Positive = 60.0
+    # unmodelled accelerations held constant over each frame: white per axis, and (Hill frame)
+    # a random fraction of the SRP along +x (Vetrisano 2016 Ch. 3.12.3)
+    disturbance_accel_sigma_m_s2: NonNegative = Field(0.0, alias="disturbance.accel_sigma_m_s2")
+    disturbance_srp_fraction_sigma: NonNegative = Field(0.0, alias="disturbance.srp_fraction_sigma")
 
 
 class LidarParams(_Strict):
@@ -86,10 +90,20 @@ class NavcamParams(_Strict):
     sigma_rad: NonNegative = 1.0e-3
 
 
+class FeatureCameraParams(_Strict):
+    """Hill-frame camera + LIDAR of the Vetrisano (2016) Apophis benchmark (Ch. 3.12.3 values)."""
+    rate_hz: Positive = 1.0 / 600.0
+    range_sigma_m: NonNegative = 10.0
+    range_bias_m: float = 1.0
+    angle_sigma_rad: NonNegative = 1.0e-3
+    angle_bias_rad: float = 0.5e-3
+    feature_count: Annotated[int, Field(ge=10)] = 1000
+
+
 class NavFilterParams(_Strict):
     # the estimators of gnc_nodes.flight.frame_navigation.FILTER_TYPES (a test keeps them equal)
     filter_type: Literal["ekf", "ukf", "ehf", "uhf"] = "ekf"
-    sensors: list[Literal["lidar", "navcam"]] = ["lidar", "navcam"]
+    sensors: list[Literal["lidar", "navcam", "feature_camera"]] = ["lidar", "navcam"]
     accel_noise_psd: Positive = 1.0e-12
     gate_sigma: Positive = 5.0
     initial_sigma: Vec6 = [5.0, 5.0, 5.0, 0.002, 0.002, 0.002]
@@ -108,8 +122,8 @@ class NavFilterParams(_Strict):
 
 
 class GuidanceParams(_Strict):
-    mode: Literal["gdts_hover", "sliding_descent", "translation"] = "gdts_hover"
-    hover_point_m: Vec3                      # hover point, or the descent / translation start
+    mode: Literal["gdts_hover", "sliding_descent", "translation", "coast"] = "gdts_hover"
+    hover_point_m: Vec3                      # hover point, or the descent / translation / coast start
     deadband_half_width_m: Positive = 10.0
     thrust_to_gravity_ratio: Annotated[float, Field(ge=50, le=100)] = 80.0
     descent_m: Positive = 50.0               # sliding_descent: h0 falls by this much ...
@@ -128,6 +142,7 @@ class Nodes(_Strict):
     truth_sim: TruthParams = TruthParams()
     lidar: Optional[LidarParams] = None
     navcam: Optional[NavcamParams] = None
+    feature_camera: Optional[FeatureCameraParams] = None
     nav_filter: Optional[NavFilterParams] = None
     guidance: GuidanceParams
     recorder: RecorderParams = RecorderParams()
@@ -218,6 +233,25 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
             problems.append("body.shape_file: required for model 'polyhedron'")
         elif not Path(resolve_shape_file(s, base_dir)).is_file():
             problems.append(f"body.shape_file: file not found: {resolve_shape_file(s, base_dir)}")
+    hill = s.body.frame == "hill"
+    if hill:
+        from gnc_nodes.models.hill import HILL_ORBITS
+        if s.body.orbit not in HILL_ORBITS:
+            problems.append(f"body.orbit: {s.body.orbit!r} is not a known heliocentric orbit; "
+                            f"expected one of {', '.join(sorted(HILL_ORBITS))} (frame 'hill')")
+        if s.nodes.guidance.mode != "coast":
+            problems.append(f"nodes.guidance.mode: '{s.nodes.guidance.mode}' flies in the "
+                            "body-fixed frame; body.frame 'hill' supports mode 'coast' only")
+        for sensor in ("lidar", "navcam"):
+            if getattr(s.nodes, sensor) is not None:
+                problems.append(f"nodes.{sensor}: a body-fixed sensor; not available with "
+                                "body.frame 'hill' (use feature_camera)")
+    elif s.body.orbit:
+        problems.append("body.orbit: only for body.frame 'hill'")
+    if s.nodes.truth_sim.disturbance_srp_fraction_sigma > 0 and not hill:
+        problems.append("nodes.truth_sim.disturbance.srp_fraction_sigma: needs body.frame 'hill'")
+    if s.nodes.feature_camera is not None and not hill:
+        problems.append("nodes.feature_camera: needs body.frame 'hill'")
     nf = s.nodes.nav_filter
     if nf is not None:
         for sensor in nf.sensors:
@@ -275,14 +309,14 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     if body.shape.contains(r0[None, :])[0]:
         raise ScenarioError(s.name, ["nodes.guidance.hover_point_m: inside the body"])
     setup = None
-    if g.mode != "translation":
+    if g.mode not in ("translation", "coast"):
         try:
             make_setup = iatns_descent_setup if g.mode == "sliding_descent" else hover_setup
             setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
                                g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics)
         except ValueError as exc:
             raise ScenarioError(s.name, [f"nodes.guidance.hover_point_m: {exc}"]) from None
-    else:
+    elif g.mode == "translation":
         inside = body.shape.contains(np.asarray(g.waypoints_m, float))
         bad = [f"nodes.guidance.waypoints_m.{i}: inside the body" for i in np.flatnonzero(inside)]
         if bad:
@@ -292,7 +326,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     else:
         touchdown_target = g.touchdown_target_m
 
-    names = [n for n in ("truth_sim", "lidar", "navcam", "nav_filter", "guidance", "recorder")
+    names = [n for n in ("truth_sim", "lidar", "navcam", "feature_camera", "nav_filter",
+                         "guidance", "recorder")
              if getattr(s.nodes, n) is not None]
     fq = {n: (f"/{s.spacecraft}/{n}" if graph.NODE_SPECS[n].namespaced else f"/{n}")
           for n in names}
@@ -324,6 +359,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
         params["lidar"] = {**common, **bp, **lid}
     if s.nodes.navcam is not None:
         params["navcam"] = {**common, **s.nodes.navcam.model_dump()}
+    if s.nodes.feature_camera is not None:
+        params["feature_camera"] = {**common, **bp, **s.nodes.feature_camera.model_dump()}
     nf = s.nodes.nav_filter
     sigma = np.array(nf.initial_sigma)
     rng = np.random.default_rng(node_seed(s.seed, "initial_estimate"))
@@ -351,7 +388,7 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
             **({"nominal_acceleration_m_s2": setup.a0_norm, "altitude_target_m": setup.h0,
                 "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
                 "thrust_m_s2": setup.thrust_max} if setup is not None else {}),
-            "guidance_mode": g.mode,
+            "guidance_mode": g.mode, "body_frame": s.body.frame,
             "waypoints_m": [list(w) for w in g.waypoints_m],
             "leg_end_times_s": (s.start_time_s + np.cumsum(g.leg_durations_s)).tolist(),
             "resonance_radius_m": float((body.gm / body.spin_rate**2) ** (1 / 3)),

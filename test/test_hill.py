@@ -293,3 +293,45 @@ def test_table13_free_drift_impacts_within_one_day():
     expected_h = {"SC3": 3.18, "SC1": 6.43, "SC4": 9.57, "SC2": 9.66}
     for name, hours in expected_h.items():
         assert impacts.get(name, np.inf) == pytest.approx(hours, abs=0.1), impacts
+
+
+# ----------------------------------------------------------------------------- truth adapter
+def test_truth_propagator_in_the_hill_frame_matches_the_hill_dynamics():
+    """truth_sim's Hill mode: the body-fixed truth propagator (piecewise-constant thrust, knots)
+    on ControlledHillDynamics equals HillFrameDynamics.propagate with the thrust as a
+    ConstantAcceleration term (1e-6 m, 1e-9 m/s over 1 h), and the knot accelerations equal
+    the model's r̈ at the knot times (1e-15 m/s²)."""
+    from gnc_nodes.models.hill import ConstantAcceleration, ControlledHillDynamics
+    from gnc_nodes.truth.propagator import propagate
+    dynamics = apophis_dynamics()
+    thrust = np.array([1e-7, -2e-7, 5e-8])
+    x0 = np.array([493.2, -5112.3, -1358.1, 1e-4, 0.0, -2e-4])
+    prop = propagate(ControlledHillDynamics(dynamics), 0.0, x0, 3600.0, open_loop=thrust)
+    ref = dynamics.with_terms(ConstantAcceleration(thrust)).propagate(x0, 0.0, 3600.0)
+    assert np.abs(prop.y1[:3] - ref[:3]).max() < 1e-6
+    assert np.abs(prop.y1[3:] - ref[3:]).max() < 1e-9
+    k = len(prop.t) // 2
+    expected = dynamics.acceleration(prop.t[k], np.concatenate([prop.r[k], prop.v[k]])[None])[0]
+    np.testing.assert_allclose(prop.a[k], expected + thrust, rtol=0, atol=1e-15)
+
+
+def test_hill_flight_frame_to_body_fixed_frame():
+    """SmallBody with frame 'hill': r_b = Rᵀ r and v_b = d(Rᵀ r)/dt (central difference, 1e-9
+    m/s) with R = body_rotation(ω, t); the inverse restores the state (1e-9 m, 1e-12 m/s)."""
+    from gnc_nodes.models.body import make_body
+    body = make_body("point_mass", semi_axes_m=APOPHIS.semi_axes_m, gm_m3_s2=APOPHIS.mu_m3s2,
+                     spin_period_s=2 * math.pi / APOPHIS.spin_rate_rad_s, frame="hill",
+                     orbit="apophis")
+    rng = np.random.default_rng(5)
+    t = rng.uniform(0.0, 2e5, 4)
+    r, v = rng.normal(size=(4, 3)) * 800.0, rng.normal(size=(4, 3)) * 0.05
+    rb, vb = body.to_body_frame(t, r, v)
+    h = 1e-2
+    for k in range(4):
+        moved = [body_rotation(APOPHIS.spin_rate_rad_s, t[k] + d).T @ (r[k] + v[k] * d) for d in (-h, h)]
+        np.testing.assert_allclose(rb[k], body_rotation(APOPHIS.spin_rate_rad_s, t[k]).T @ r[k], atol=1e-9)
+        np.testing.assert_allclose(vb[k], (moved[1] - moved[0]) / (2 * h), atol=1e-9)
+    r2, v2 = body.from_body_frame(t, rb, vb)
+    np.testing.assert_allclose(r2, r, atol=1e-9)
+    np.testing.assert_allclose(v2, v, atol=1e-12)
+    assert body.hill_dynamics is not None and body.frame == "hill"

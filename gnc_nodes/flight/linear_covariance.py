@@ -450,7 +450,7 @@ class PerturbedDynamics:
             g = g + self.deltas @ self.basis.gradients(r)
         return g
 
-    def acceleration(self, r, v, thrust_acc=None):
+    def acceleration(self, r, v, thrust_acc=None, t=None):  # autonomous: t unused
         r = np.asarray(r, float)
         v = np.asarray(v, float)
         pts = r.reshape(-1, 3)

@@ -36,6 +36,7 @@ class SmallBody:
     #: frame turns about the Hill +z at spin_rate and coincides with it at t = 0
     #: (:func:`gnc_nodes.models.hill.body_rotation`).
     hill_dynamics: object = None
+    srp_accel_1au_m_s2: float = 0.0  # frame == "hill": spacecraft SRP at 1 AU [m/s²]
 
     @property
     def gm(self) -> float:
@@ -47,6 +48,39 @@ class SmallBody:
             return np.eye(3)
         from gnc_nodes.models.hill import body_rotation
         return body_rotation(self.spin_rate, t).T
+
+    def to_body_frame(self, t, r, v):
+        """Positions (k, 3) [m] and velocities (k, 3) [m/s] of the flight frame at times t
+        (k,) [s] -> relative to the body-fixed frame: r_b = Rᵀ r, v_b = Rᵀ (v − ω ẑ × r),
+        R = Rz(ω t) (the body turns about the Hill +z at spin_rate ω). Unchanged when the
+        flight frame is the body-fixed one."""
+        if self.frame == "body_fixed":
+            return r, v
+        return _rotate_about_z(t, r, v, self.spin_rate, inverse=True)
+
+    def from_body_frame(self, t, r_b, v_b):
+        """Inverse of :meth:`to_body_frame`."""
+        if self.frame == "body_fixed":
+            return r_b, v_b
+        return _rotate_about_z(t, r_b, v_b, self.spin_rate, inverse=False)
+
+
+def _rotate_about_z(t, r, v, spin_rate, inverse):
+    r2, v2 = np.atleast_2d(np.asarray(r, float)), np.atleast_2d(np.asarray(v, float))
+    angle = spin_rate * np.broadcast_to(np.asarray(t, float), (len(r2),))
+    c, s = np.cos(angle), np.sin(angle)
+    if inverse:                                  # v − ω ẑ × r, then rotate by −ωt
+        u = v2 + spin_rate * np.stack([r2[:, 1], -r2[:, 0], np.zeros(len(r2))], axis=1)
+        s = -s
+        r_out = np.stack([c * r2[:, 0] - s * r2[:, 1], s * r2[:, 0] + c * r2[:, 1], r2[:, 2]], 1)
+        v_out = np.stack([c * u[:, 0] - s * u[:, 1], s * u[:, 0] + c * u[:, 1], u[:, 2]], 1)
+    else:                                        # rotate by +ωt, then + ω ẑ × r
+        r_out = np.stack([c * r2[:, 0] - s * r2[:, 1], s * r2[:, 0] + c * r2[:, 1], r2[:, 2]], 1)
+        u = np.stack([c * v2[:, 0] - s * v2[:, 1], s * v2[:, 0] + c * v2[:, 1], v2[:, 2]], 1)
+        v_out = u + spin_rate * np.stack([-r_out[:, 1], r_out[:, 0], np.zeros(len(r2))], axis=1)
+    if np.ndim(r) == 1:
+        return r_out[0], v_out[0]
+    return r_out, v_out
 
 
 def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.5),
@@ -89,7 +123,7 @@ def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.
                                                spin_rate, srp_accel_1au_m_s2)
     return SmallBody(name=name, model=model, shape=shape, gravity=gravity, spin_rate=spin_rate,
                      dynamics=RotatingBodyDynamics(gravity, spin_rate), frame=frame,
-                     hill_dynamics=hill_dynamics)
+                     hill_dynamics=hill_dynamics, srp_accel_1au_m_s2=float(srp_accel_1au_m_s2))
 
 
 def radial_altitude(body: SmallBody, r: np.ndarray) -> np.ndarray:

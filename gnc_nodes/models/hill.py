@@ -519,6 +519,43 @@ def apophis_dynamics(mean_anomaly_at_epoch_rad=0.0, srp_accel_1au_m_s2=None,
     return HillFrameDynamics(asteroid.orbit(mean_anomaly_at_epoch_rad), terms, rtol, atol)
 
 
+class ControlledHillDynamics:
+    """HillFrameDynamics with a constant thrust acceleration, in the interface of
+    :class:`gnc_nodes.models.rotating_frame.RotatingBodyDynamics` that the truth propagator
+    (:func:`gnc_nodes.truth.propagator.propagate`) uses: ``make_rhs(thrust)`` and a
+    vectorised ``acceleration(r, v, thrust, t)``. Time-dependent (the frame rate θ̇(t) and the
+    Sun distance vary), so ``t`` is required. No Jacobi integral exists in this frame."""
+
+    def __init__(self, dynamics: HillFrameDynamics):
+        self.hill = dynamics
+
+    def acceleration(self, r, v, thrust_acc=None, t=None):
+        """r̈ (k, 3) or (3,) [m/s²]; t: scalar or (k,) times [s] of the rows."""
+        if t is None:
+            raise ValueError("Hill-frame acceleration needs the time t")
+        r2, v2 = np.atleast_2d(r).astype(float), np.atleast_2d(v).astype(float)
+        times = np.broadcast_to(np.asarray(t, float), (len(r2),))
+        acc = np.vstack([self.hill.acceleration(float(tk), np.concatenate([rk, vk])[None, :])
+                         for tk, rk, vk in zip(times, r2, v2)])
+        if thrust_acc is not None:
+            acc += np.asarray(thrust_acc, dtype=float)
+        return acc if np.ndim(r) == 2 else acc[0]
+
+    def make_rhs(self, thrust_acc=None):
+        """``f(t, y) -> ẏ`` for y = [r, v] (6,) with a constant thrust acceleration [m/s²]."""
+        thrust = np.zeros(3) if thrust_acc is None else np.asarray(thrust_acc, float).reshape(3)
+        derivative = self.hill.derivative
+
+        def rhs(t, y):
+            out = derivative(t, y)
+            out[3:] += thrust
+            return out
+        return rhs
+
+    def jacobi(self, r, v, thrust_acc=None):
+        return float("nan")
+
+
 #: Heliocentric orbits a scenario can put its body on (``body.orbit``), by name.
 HILL_ORBITS = {"apophis": APOPHIS}
 

@@ -72,8 +72,9 @@ class RotatingBodyDynamics:
         return self.gravity.mu
 
     # ------------------------------------------------------------------ EOM
-    def acceleration(self, r, v, thrust_acc=None):
-        """r̈ [m/s²] of Eq. 2.14; r, v, thrust_acc (3,) or (N, 3) (thrust broadcasts)."""
+    def acceleration(self, r, v, thrust_acc=None, t=None):
+        """r̈ [m/s²] of Eq. 2.14; r, v, thrust_acc (3,) or (N, 3) (thrust broadcasts). The
+        system is autonomous: t is accepted (the truth propagator passes it) and unused."""
         r = np.asarray(r, dtype=float)
         v = np.asarray(v, dtype=float)
         w = self.spin_rate

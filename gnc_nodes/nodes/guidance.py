@@ -5,8 +5,9 @@ fixed-duration burns at the predicted crossing (Eq. 5.45); ``sliding_descent`` �
 (no open loop) with a dead-band whose target altitude slides down linearly until touchdown
 (§6.6), burns reversing the margin rate at the moving boundary; ``translation`` — chained
 constant-thrust legs to way-points, each solved with the phantom-target correction from the
-latest estimate at its start (§6.3, §7.3), then coasting (free drop). After the estimate of
-frame k it publishes the thrust command for frame k+1. See docs/nodes.md.
+latest estimate at its start (§6.3, §7.3), then coasting (free drop); ``coast`` — no thrust
+at all (free drift, e.g. the Vetrisano 2016 Apophis navigation benchmark in the Hill frame).
+After the estimate of frame k it publishes the thrust command for frame k+1. See docs/nodes.md.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from gnc_nodes.models.thrust import ThrustSchedule
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector
 
-MODES = ("gdts_hover", "sliding_descent", "translation")
+MODES = ("gdts_hover", "sliding_descent", "translation", "coast")
 
 
 class Guidance(LockstepNode):
@@ -48,7 +49,12 @@ class Guidance(LockstepNode):
         k_thrust = self.get_parameter("thrust_to_gravity_ratio").value
         t0 = self.get_parameter("start_time_s").value
         self.law = self.waypoints = None
-        if self.mode == "translation":
+        if self.mode != "coast" and body.frame != "body_fixed":
+            raise ValueError(f"guidance mode {self.mode!r} flies in the body-fixed frame; "
+                             f"body.frame is {body.frame!r} (only mode 'coast' supports it)")
+        if self.mode == "coast":
+            pass
+        elif self.mode == "translation":
             wps = np.asarray(self.get_parameter("waypoints_m").value, float)
             if wps.size == 0 or wps.size % 3:
                 raise ValueError("waypoints_m: expected x, y, z per way-point")
@@ -79,7 +85,11 @@ class Guidance(LockstepNode):
         t_start = tick.t_end_s
         t_end = min(t_start + self.frame_length, self.t_final)
         nan = float("nan")
-        if self.waypoints is not None:
+        if self.mode == "coast":
+            open_loop, burns = np.zeros(3), []
+            status = dict(zvs_type="", altitude_estimate=nan, altitude_target=nan,
+                          deadband_half_width=nan, predicted_crossing_s=nan)
+        elif self.waypoints is not None:
             open_loop, burns = np.zeros(3), self.waypoints.plan_frame(t_start, t_end, x)
             self.delta_v_total += ThrustSchedule(open_loop, burns).delta_v(t_start, t_end)
             status = dict(zvs_type="", altitude_estimate=nan, altitude_target=nan,

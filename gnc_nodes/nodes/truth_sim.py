@@ -1,7 +1,9 @@
 """truth_sim: the real world and the clock master of the lockstep protocol.
 
 Integrates the body-fixed two-body equations of motion of a uniformly rotating small body
-(Broschart 2006 Eq. 2.14) frame by frame with the thrust that guidance commanded for the
+(Broschart 2006 Eq. 2.14) — or, with body.frame = hill, the spacecraft's motion in the
+asteroid's Hill frame on its heliocentric orbit (solar tide, SRP, C20/C22 on the spinning
+body; gnc_nodes.models.hill) — frame by frame with the thrust that guidance commanded for the
 frame (executed with errors), and publishes per frame: the Tick, the trajectory segment
 (knots for Hermite interpolation, which the sensors sample), the spacecraft state at the
 frame end (with Jacobi constant and ΔV), the body state and /clock. A frame that enters the
@@ -19,6 +21,7 @@ from gnc_msgs.msg import (BodyState, SpacecraftState, ThrustCommand, Tick, Touch
                           TrajectorySegment)
 from gnc_nodes import graph
 from gnc_nodes.models.body import radial_altitude
+from gnc_nodes.models.hill import AU_M, ControlledHillDynamics
 from gnc_nodes.models.thrust import ThrustSchedule, command_thrust
 from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, ClockMaster, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
@@ -31,6 +34,9 @@ class TruthSim(ClockMaster):
     def __init__(self):
         super().__init__("truth_sim")
         self.body = declare_body(self)
+        # body_fixed: Broschart Eq. 2.14; hill: the asteroid's Hill frame (body.frame)
+        self.dynamics = (ControlledHillDynamics(self.body.hill_dynamics)
+                         if self.body.frame == "hill" else self.body.dynamics)
         p = lambda name, default: (self.declare_parameter(name, default),  # noqa: E731
                                    self.get_parameter(name).value)[1]
         self.duration_s = p("duration_s", 86400.0)
@@ -42,6 +48,12 @@ class TruthSim(ClockMaster):
         self.errors = ExecutionErrors(p("thrust.magnitude_sigma", 0.01),
                                       p("thrust.pointing_sigma_rad", 0.0),
                                       p("thrust.timing_sigma_s", 0.001))
+        # unmodelled accelerations, constant over each frame (Vetrisano 2016 Ch. 3.12.3: a_w and
+        # the "20 % SRP uncertainty introduced as random noise"); 0 = none, no random draws
+        self.disturbance_sigma = p("disturbance.accel_sigma_m_s2", 0.0)
+        self.srp_fraction_sigma = p("disturbance.srp_fraction_sigma", 0.0)
+        if self.srp_fraction_sigma > 0 and self.body.frame != "hill":
+            raise ValueError("disturbance.srp_fraction_sigma needs body.frame = hill (SRP)")
         r0 = declare_vector(self, "initial_position_m", [0.0, 0.0, 500.0])
         v0 = declare_vector(self, "initial_velocity_m_s", [0.0, 0.0, 0.0])
         target = p("touchdown_target_m", [float("nan")] * 3)
@@ -73,11 +85,24 @@ class TruthSim(ClockMaster):
         ol_cmd, burns_cmd = command_thrust(command) if command is not None else (np.zeros(3), [])
         ol, burns = execute(ol_cmd, burns_cmd, self.t, t_end, self.errors, self.rng)
         thrust = ThrustSchedule(ol, burns)
-        knots = propagate(self.body.dynamics, self.t, self.y, t_end, thrust,
+        disturbance = self._disturbance(self.t)
+        knots = propagate(self.dynamics, self.t, self.y, t_end,
+                          thrust if disturbance is None else ThrustSchedule(ol + disturbance, burns),
                           rtol=self.rtol, atol=self.atol)
         self.delta_v_total += thrust.delta_v(self.t, t_end)
         self.executed = thrust
         return knots
+
+    def _disturbance(self, t: float):
+        """This frame's unmodelled acceleration (3,) [m/s²], or None when there is none."""
+        if self.disturbance_sigma <= 0 and self.srp_fraction_sigma <= 0:
+            return None
+        d = self.disturbance_sigma * self.rng.standard_normal(3)
+        if self.srp_fraction_sigma > 0:   # along +x̂ (away from the Sun), Hill frame
+            r_sun = self.body.hill_dynamics.orbit.state(t).radius_m
+            d[0] += (self.srp_fraction_sigma * self.rng.standard_normal()
+                     * self.body.srp_accel_1au_m_s2 * (AU_M / r_sun) ** 2)
+        return d
 
     def _publish_frame(self, frame: int, t_start: float, knots, final: bool) -> None:
         kt, kr, kv, ka, y_end = knots
@@ -105,9 +130,9 @@ class TruthSim(ClockMaster):
         state.velocity.x, state.velocity.y, state.velocity.z = (float(c) for c in v)
         (state.thrust_acceleration.x, state.thrust_acceleration.y,
          state.thrust_acceleration.z) = (float(c) for c in thrust)
-        state.jacobi_constant = float(self.body.dynamics.jacobi(r, v, self.executed.open_loop_acc))
+        state.jacobi_constant = float(self.dynamics.jacobi(r, v, self.executed.open_loop_acc))
         state.delta_v_total = float(self.delta_v_total)
-        state.altitude = float(radial_altitude(self.body, r)[0])
+        state.altitude = float(radial_altitude(self.body, self.body.to_body_frame(t_end, r, v)[0])[0])
         state.in_contact = bool(self.impact)
         self.pub_state.publish(state)
 
@@ -118,7 +143,8 @@ class TruthSim(ClockMaster):
         body.gravity_model = self.body.model
         body.gm = self.body.gm
         body.spin_rate = self.body.spin_rate
-        angle = self.body.spin_rate * (t_end - self.t0)
+        # body_fixed: turned since the start; hill: body frame relative to Hill (hill.body_rotation)
+        angle = self.body.spin_rate * (t_end if self.body.frame == "hill" else t_end - self.t0)
         body.rotation_angle = float(angle)
         body.orientation.z, body.orientation.w = float(np.sin(angle / 2)), float(np.cos(angle / 2))
         self.pub_body.publish(body)
@@ -136,26 +162,32 @@ class TruthSim(ClockMaster):
 
     def _cut_at_touchdown(self, knots):
         """Knots up to the first contact with the shape (setting self.impact and
-        self.touchdown), or unchanged. One inside test per frame: this runs every frame."""
+        self.touchdown), or unchanged. One inside test per frame: this runs every frame.
+        The Touchdown record is body-fixed (contact point, speeds relative to the surface)
+        whatever the flight frame; the cut knots stay in the flight frame."""
         kt, kr, kv, ka, _ = knots
-        self.impact = bool(self.body.shape.contains(kr).any())
+        rb, vb = self.body.to_body_frame(kt, kr, kv)
+        self.impact = bool(self.body.shape.contains(rb).any())
         if not self.impact:
             return knots
-        td = find_touchdown(kt, kr, kv, self.body.shape, ka, target=self.touchdown_target)
+        # in the Hill frame ka is not the body-frame acceleration: cubic Hermite on r, v only
+        td = find_touchdown(kt, rb, vb, self.body.shape, ka if rb is kr else None,
+                            target=self.touchdown_target)
         if td is None:  # contains() and the radial altitude disagree on a knot: end there
             return knots
         self.touchdown = td
         keep = kt < td.t
-        a_td = self.body.dynamics.acceleration(td.r, td.v, self.executed.acc_at(td.t))
-        return (np.append(kt[keep], td.t), np.vstack([kr[keep], td.r]),
-                np.vstack([kv[keep], td.v]), np.vstack([ka[keep], a_td]),
-                np.concatenate([td.r, td.v]))
+        r_td, v_td = self.body.from_body_frame(td.t, td.r, td.v)
+        a_td = self.dynamics.acceleration(r_td, v_td, self.executed.acc_at(td.t), t=td.t)
+        return (np.append(kt[keep], td.t), np.vstack([kr[keep], r_td]),
+                np.vstack([kv[keep], v_td]), np.vstack([ka[keep], a_td]),
+                np.concatenate([r_td, v_td]))
 
     def _publish_touchdown(self, stamp) -> None:
         td = self.touchdown
         msg = Touchdown()
         msg.header.stamp = stamp
-        msg.header.frame_id = self.frame_id
+        msg.header.frame_id = self.frame_id if self.body.frame == "body_fixed" else "body_fixed"
         msg.spacecraft = self.spacecraft
         msg.time_s = float(td.t)
         msg.position.x, msg.position.y, msg.position.z = (float(c) for c in td.r)
@@ -175,7 +207,7 @@ class TruthSim(ClockMaster):
         t_final = self.t0 + self.duration_s
         frame = 0
         knots = (np.array([self.t]), self.y[None, :3], self.y[None, 3:],
-                 self.body.dynamics.acceleration(self.y[:3], self.y[3:], np.zeros(3))[None, :],
+                 self.dynamics.acceleration(self.y[:3], self.y[3:], np.zeros(3), t=self.t)[None, :],
                  self.y)
         final = self.duration_s == 0
         t_start = self.t

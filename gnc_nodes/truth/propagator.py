@@ -34,8 +34,9 @@ def propagate(dynamics, t0, y0, t1, schedule=None, rtol=1e-10, atol=1e-9, max_st
               *, burns=None, open_loop=None):
     """Integrate Eq. 2.14 from (t0, y0) to t1 with DOP853, one solve per constant-thrust interval.
 
-    dynamics: :class:`~gnc_nodes.models.rotating_frame.RotatingBodyDynamics` (needs
-    ``make_rhs(thrust)`` and vectorised ``acceleration(r, v, thrust)``); y0 (6,) [m, m/s];
+    dynamics: :class:`~gnc_nodes.models.rotating_frame.RotatingBodyDynamics` or
+    :class:`~gnc_nodes.models.hill.ControlledHillDynamics` (needs ``make_rhs(thrust)`` and
+    vectorised ``acceleration(r, v, thrust, t=...)``); y0 (6,) [m, m/s];
     schedule: :class:`~gnc_nodes.models.thrust.ThrustSchedule` or None (no thrust); rtol,
     atol (scalar or (6,), [m, m/s]) and max_step [s] are passed to solve_ivp (atol = 1e-9
     is ≈ 1e-12 of a 1 km position and far below hovering speeds of mm/s; max_step bounds
@@ -68,7 +69,7 @@ def propagate(dynamics, t0, y0, t1, schedule=None, rtol=1e-10, atol=1e-9, max_st
             t_seg, y_seg = np.array([ta]), y[None, :]
         ts.append(t_seg)
         ys.append(y_seg)
-        accs.append(dynamics.acceleration(y_seg[:, :3], y_seg[:, 3:], thrust))
+        accs.append(dynamics.acceleration(y_seg[:, :3], y_seg[:, 3:], thrust, t=t_seg))
         y = y_seg[-1].copy()
     t = np.concatenate(ts)
     states = np.concatenate(ys)
