@@ -3,8 +3,8 @@
 Notes ``takahashi_2022_autonomous_exploration.md`` §4.2 (event surfaces Eqs. 6.1-6.3, − → +
 detection, backup surface, contingency) and §5.5 (E1 approach rule Eq. 6.6, Tab. 6.5).
 Tolerances beside each assert. The Bennu guidance model (§6.2.1: circular Hill at 1.126 AU,
-point mass μ = 5.2 m³/s², cannonball SRP B = 63 kg/m², ρ = 0.4) is defined here until a
-shared parameter set exists.
+point mass μ = 5.2 m³/s², cannonball SRP B = 63 kg/m², ρ = 0.4) is
+small_bodies.bennu_filter_dynamics(circular=True).
 """
 import math
 
@@ -12,19 +12,16 @@ import numpy as np
 import pytest
 
 from gnc_nodes.flight import command_table as ct
-from gnc_nodes.models import hill
 from gnc_nodes.models.dv_meter import GATES_APPROACH
-from gnc_nodes.models.srp import CannonballSRP, cannonball_acceleration_1au
+from gnc_nodes.models.small_bodies import BENNU, bennu_filter_dynamics
 
-MU_SUN = 1.32712440018e20          # IAU (notes §1.6)
 DAY = 86400.0
 KM = 1e3
 
 
 def bennu_guidance():
-    orbit = hill.KeplerOrbit(1.126 * hill.AU_M, 0.0, MU_SUN)
-    return hill.HillFrameDynamics(orbit, [hill.SolarTide(MU_SUN), hill.PointMassGravity(5.2),
-                                          CannonballSRP(cannonball_acceleration_1au(63.0))])
+    """§6.2.1 guidance model: circular Hill, point mass, cannonball SRP (exact form, Eq. 2.8)."""
+    return bennu_filter_dynamics(circular=True)
 
 
 def hover_row(x_m, reps=1, event=None, target=None, duration=2 * DAY):
@@ -278,7 +275,7 @@ def test_all_problems_reported_at_once():
 
 
 # ----------------------------------------------------------------------------- Tab. 6.6
-R_BENNU = 246.0
+R_BENNU = BENNU.mean_radius_m
 
 
 def test_tab_6_6_with_a_policy_campaign():

@@ -3,10 +3,10 @@
 Notes ``takahashi_2022_autonomous_exploration.md`` §4.1 (Newton on the STM, CW seed,
 continuation) and §5.2 (TPBVP hovering every 2 days). Each tolerance sits beside its assert.
 
-Parameter sets defined here until a shared home exists (notes §1.6): Bennu-like body of
-Tab. 5.2 / 6.1 (μ = 5.2 m³/s², circular orbit at 1.126 AU, B = 63 kg/m², ρ = 0.4) and the TCO
-2006 RH120 (μ = 8.7366e-15 km³/s², B = 50 kg/m²) on a **circular 1 AU orbit**: the thesis's
-Horizons ephemeris is missing (notes §1.5, §8), so Earth's gravity gradient is left out.
+Parameter sets from gnc_nodes.models.small_bodies (notes §1.6): Bennu (Tab. 6.1, μ = 5.2
+m³/s², B = 63 kg/m², ρ = 0.4; its orbit taken circular at 1.126 AU, the guidance model) and
+the TCO 2006 RH120 (μ = 8.7366e-15 km³/s², B = 50 kg/m²) on a **circular 1 AU orbit**: the
+thesis's Horizons ephemeris is missing (notes §1.5, §8), so Earth's gravity gradient is left out.
 """
 import math
 
@@ -16,13 +16,14 @@ from scipy.linalg import expm
 
 from gnc_nodes.flight import tpbvp as tp
 from gnc_nodes.models import hill
-from gnc_nodes.models.srp import CannonballSRP, cannonball_acceleration_1au
+from gnc_nodes.models.small_bodies import (BENNU, MU_SUN_IAU_M3S2 as MU_SUN, TCO_2006_RH120,
+                                          bennu_filter_dynamics)
+from gnc_nodes.models.srp import CannonballSRP
 
-MU_SUN = 1.32712440018e20          # IAU, as in the notes' checks (§1.6)
 DAY = 86400.0
-BENNU_MU = 5.2                     # Tab. 6.1 [m³/s²]
-BENNU_A = 1.126 * hill.AU_M        # Tab. 6.2 semi-major axis; circular here (guidance model)
-TCO_MU = 8.7366e-15 * 1e9          # notes §1.3 / A4 [m³/s²]
+BENNU_MU = BENNU.mu_m3s2
+BENNU_A = BENNU.asteroid.semi_major_axis_m   # circular here (the guidance model, §6.2.1)
+TCO_MU = TCO_2006_RH120.mu_m3s2
 
 
 class LinearTide(hill.AccelerationTerm):
@@ -40,17 +41,15 @@ class LinearTide(hill.AccelerationTerm):
 
 def bennu_guidance(extra=()):
     """§6.2.1 guidance model: circular Hill, point mass, cannonball SRP (exact form, Eq. 2.8)."""
-    orbit = hill.KeplerOrbit(BENNU_A, 0.0, MU_SUN)
-    return hill.HillFrameDynamics(orbit, [hill.SolarTide(MU_SUN), hill.PointMassGravity(BENNU_MU),
-                                          CannonballSRP(cannonball_acceleration_1au(63.0)),
-                                          *extra])
+    base = bennu_filter_dynamics(circular=True)
+    return base.with_terms(*extra) if extra else base
 
 
 def tco_dynamics():
     """TCO hovering model of Eq. 2.28 without the (missing-ephemeris) Earth gravity gradient."""
     orbit = hill.KeplerOrbit(hill.AU_M, 0.0, MU_SUN)
     return hill.HillFrameDynamics(orbit, [hill.SolarTide(MU_SUN), hill.PointMassGravity(TCO_MU),
-                                          CannonballSRP(cannonball_acceleration_1au(50.0))])
+                                          CannonballSRP(TCO_2006_RH120.spacecraft.cannonball_accel_1au_m_s2)])
 
 
 def test_cw_stm_and_forcing_match_the_matrix_exponential():
@@ -75,7 +74,7 @@ def test_cw_limit_is_exact():
     integrated arc lands within 1 µm (integrator rtol 1e-10 on a 10-km, 3-day arc)."""
     orbit = hill.KeplerOrbit(BENNU_A, 0.0, MU_SUN)
     n = orbit.mean_motion_rad_s
-    a_srp = np.array([cannonball_acceleration_1au(63.0) / 1.126**2, 0.0, 0.0])
+    a_srp = np.array([BENNU.spacecraft.cannonball_accel_1au_m_s2 / 1.126**2, 0.0, 0.0])
     dyn = hill.HillFrameDynamics(orbit, [LinearTide(n), hill.ConstantAcceleration(a_srp)])
     r0, r1, t0, t1 = np.array([-10e3, 2e3, 500.0]), np.array([-6e3, -1e3, -300.0]), 0.0, 3 * DAY
     v_cw = tp.cw_transfer_velocity(r0, r1, t1 - t0, n, a_srp)
@@ -91,7 +90,7 @@ def test_cw_limit_with_the_real_tide_and_srp():
     CW only by O(|r|/r_A) ≈ 1e-7; the Newton answer matches the CW velocity within 1e-5
     relative and hits the target within 1 mm."""
     orbit = hill.KeplerOrbit(BENNU_A, 0.0, MU_SUN)
-    a1 = cannonball_acceleration_1au(63.0)
+    a1 = BENNU.spacecraft.cannonball_accel_1au_m_s2
     dyn = hill.HillFrameDynamics(orbit, [hill.SolarTide(MU_SUN), hill.SolarRadiationPressure(a1)])
     r0, r1, t1 = np.array([-10e3, 2e3, 500.0]), np.array([-6e3, -1e3, -300.0]), 3 * DAY
     v_cw = tp.cw_transfer_velocity(r0, r1, t1, orbit.mean_motion_rad_s, [a1 / 1.126**2, 0, 0])
@@ -168,7 +167,7 @@ def test_tco_hovering_dv_per_burn_is_the_srp_plus_tide_integral():
     dyn = tco_dynamics()
     r_h = np.array([-10e3, 0.0, 0.0])
     n = dyn.orbit.mean_motion_rad_s
-    a_srp = cannonball_acceleration_1au(50.0) * (hill.AU_M / (hill.AU_M + r_h[0])) ** 2
+    a_srp = TCO_2006_RH120.spacecraft.cannonball_accel_1au_m_s2 * (hill.AU_M / (hill.AU_M + r_h[0])) ** 2
     a_net = a_srp + 3 * n * n * r_h[0] + TCO_MU / r_h[0] ** 2             # +x̂ net drift
     dvs, x_end = _hover(dyn, r_h, 4, 2 * DAY)
     expected = a_net * 2 * DAY                                             # 2.186 cm/s

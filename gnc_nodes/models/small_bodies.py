@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gnc_nodes.models.harmonics import BodyFixedGravity, SphericalHarmonicGravity
-from gnc_nodes.models.hill import (AU_M, AsteroidParameters, HillFrameDynamics,
+from gnc_nodes.models.hill import (AU_M, AsteroidParameters, HillFrameDynamics, KeplerOrbit,
                                    PointMassGravity, SolarTide)
 from gnc_nodes.models.shape import Polyhedron
 from gnc_nodes.models.srp import (REFLECTIVITY_TAKAHASHI, BoxWingSRP, CannonballSRP,
@@ -235,14 +235,19 @@ def bennu_truth_dynamics(shape=None, degree=5, body=BENNU, gravity=None,
     return HillFrameDynamics(body.orbit(), terms, rtol, atol)
 
 
-def bennu_filter_dynamics(body=BENNU, mu_m3s2=None, srp_scale=1.0, rtol=1e-10, atol=1e-12):
+def bennu_filter_dynamics(body=BENNU, mu_m3s2=None, srp_scale=1.0, rtol=1e-10, atol=1e-12,
+                          circular=False):
     """Filter: elliptic Hill + point mass + solar tide + cannonball SRP × C_SRP (Eq. 2.8).
 
     mu_m3s2 and srp_scale are the filter's current estimates of μ and C_SRP (defaults: the
     body's μ and 1). The terms are reachable as ``dynamics.terms`` (CannonballSRP last, with
-    ``scale_partial`` for the C_SRP column of the filter's Jacobian).
+    ``scale_partial`` for the C_SRP column of the filter's Jacobian). circular: the orbit
+    taken circular at the semi-major axis — the guidance model of §6.2.1 (notes §5.5 split:
+    truth elliptic + SH + box-wing, filter elliptic, guidance circular).
     """
     mu = body.mu_m3s2 if mu_m3s2 is None else float(mu_m3s2)
     terms = [PointMassGravity(mu), SolarTide(MU_SUN_IAU_M3S2),
              CannonballSRP(body.spacecraft.cannonball_accel_1au_m_s2, scale=srp_scale)]
-    return HillFrameDynamics(body.orbit(), terms, rtol, atol)
+    orbit = (KeplerOrbit(body.asteroid.semi_major_axis_m, 0.0, MU_SUN_IAU_M3S2) if circular
+             else body.orbit())
+    return HillFrameDynamics(orbit, terms, rtol, atol)
