@@ -27,7 +27,8 @@ if ! stamp_ok requirements "$req_hash"; then
   stamp_set requirements "$req_hash"
 fi
 
-msg_hash=$(cat msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/msg/*.msg | sha256sum | cut -d' ' -f1)
+# names too: a renamed .msg with unchanged content must still rebuild (CMakeLists globs msg/*.msg)
+msg_hash=$({ ls msg_defs/msg; cat msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/msg/*.msg; } | sha256sum | cut -d' ' -f1)
 if ! stamp_ok gnc_msgs "$msg_hash" || ! "$VENV/bin/python" -c 'import gnc_msgs.msg' 2>/dev/null; then
   echo "setup: building interface package gnc_msgs (colcon, msg_defs/)"
   (
