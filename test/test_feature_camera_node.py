@@ -1,0 +1,148 @@
+"""The feature_camera node as a real process over DDS, with the test playing the clock master
+(Tick + TrajectorySegment, as test_node_topics.py does for lidar).
+
+The published samples must be exactly those of
+:class:`gnc_nodes.models.feature_camera.CentroidLidarSensor` built from the same body and the
+node's seeded stream (the feature set is its first draw, the noise the following ones).
+"""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+
+from gnc_msgs.msg import Ack, RangeAnglesArray, Tick, TrajectorySegment
+from gnc_nodes import graph
+from gnc_nodes.models.body import make_body
+from gnc_nodes.models.feature_camera import CentroidLidarSensor, SensorErrors
+from gnc_nodes.models.hill import APOPHIS
+from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, node_seed
+from gnc_nodes.nodes.params import to_float_array
+from gnc_nodes.runner import DomainLease, ros_environment, write_param_files
+
+pytestmark = pytest.mark.ros
+
+SEED = 11
+BODY = {"body.model": "point_mass", "body.gm_m3_s2": APOPHIS.mu_m3s2,
+        "body.semi_axes_m": list(APOPHIS.semi_axes_m),
+        "body.spin_period_s": 2.0 * math.pi / APOPHIS.spin_rate_rad_s,
+        "body.frame": "hill", "body.orbit": "apophis", "body.srp_accel_1au_m_s2": 2.19e-7}
+CAMERA = {"rate_hz": 1.0 / 600.0, "range_sigma_m": 10.0, "range_bias_m": 1.0,
+          "angle_sigma_rad": 1e-3, "angle_bias_rad": 0.5e-3, "feature_count": 300}
+R0 = np.array([493.2, -5112.3, -1358.1])      # Vetrisano Ch. 3.12.3 start [m, Hill]
+V0 = np.array([0.01, 0.02, -0.005])           # straight line: the Hermite segment is exact
+
+
+def _start(tmp_path, params):
+    lease = DomainLease()
+    params = {"feature_camera": {"spacecraft": "sc1", "seed": SEED, **params, "expected_subscribers": [
+        "/sc1/feature_camera/measurements=1", "/gnc/ack=1", "/gnc/ready=1"]}}
+    files = write_param_files(params, {"feature_camera": "/sc1/feature_camera"}, tmp_path)
+    log_path = tmp_path / "feature_camera.log"
+    log = open(log_path, "w")
+    cmd = [sys.executable, "-m", "gnc_nodes.nodes.feature_camera", "--ros-args",
+           "-r", "__ns:=/sc1", "-r", "__node:=feature_camera",
+           "--params-file", str(files["feature_camera"])]
+    proc = subprocess.Popen(cmd, env=ros_environment(lease.domain_id), stdout=log,
+                            stderr=subprocess.STDOUT)
+    return lease, proc, log, log_path
+
+
+def _segment(frame, t0, t1):
+    times = [t0, t1] if t1 > t0 else [t0]
+    r = np.array([R0 + V0 * t for t in times])
+    return TrajectorySegment(frame=frame, spacecraft="sc1", time_s=to_float_array(times),
+                             position=to_float_array(r.ravel()),
+                             velocity=to_float_array(np.tile(V0, len(times))),
+                             acceleration=to_float_array(np.zeros(3 * len(times))))
+
+
+def test_feature_camera_publishes_the_sensor_model_samples(tmp_path):
+    lease, proc, log, log_path = _start(tmp_path, {**BODY, **CAMERA})
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=lease.domain_id)
+    got = {"batches": [], "acks": [], "ready": []}
+    try:
+        node = rclpy.create_node("test_master", context=ctx)
+        node.create_subscription(RangeAnglesArray, "/sc1/feature_camera/measurements",
+                                 got["batches"].append, LOCKSTEP_QOS)
+        node.create_subscription(Ack, graph.ACK_TOPIC, got["acks"].append, LOCKSTEP_QOS)
+        node.create_subscription(Ack, graph.READY_TOPIC, got["ready"].append, LOCKSTEP_QOS)
+        pub_tick = node.create_publisher(Tick, graph.TICK_TOPIC, LOCKSTEP_QOS)
+        pub_seg = node.create_publisher(TrajectorySegment, "/sc1/truth/segment", LOCKSTEP_QOS)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+
+        def spin_until(cond, timeout=60.0):
+            end = time.monotonic() + timeout
+            while not cond():
+                ex.spin_once(timeout_sec=0.05)
+                assert proc.poll() is None, log_path.read_text()
+                assert time.monotonic() < end, log_path.read_text()
+
+        spin_until(lambda: got["ready"] and pub_tick.get_subscription_count() >= 1
+                   and pub_seg.get_subscription_count() >= 1)
+        frames = [(0, 0.0, 0.0), (1, 0.0, 1800.0), (2, 1800.0, 2400.0)]
+        for k, t0, t1 in frames:
+            pub_seg.publish(_segment(k, t0, t1))
+            pub_tick.publish(Tick(frame=k, t_start_s=t0, t_end_s=t1, final=k == len(frames) - 1))
+        spin_until(lambda: len(got["batches"]) == 3 and len(got["acks"]) == 3)
+        proc.wait(timeout=30)
+        assert proc.returncode == 0, log_path.read_text()
+    finally:
+        ctx.try_shutdown()
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        log.close()
+        lease.release()
+
+    batches = sorted(got["batches"], key=lambda b: b.frame)
+    assert [len(b.samples) for b in batches] == [0, 3, 1]     # t = 600, 1200, 1800 | 2400 s
+    assert all(b.sensor == "feature_camera" and b.header.frame_id == "hill" for b in batches)
+    # the same sensor, from the same body and the node's stream
+    body = make_body("point_mass", gm_m3_s2=BODY["body.gm_m3_s2"],
+                     semi_axes_m=BODY["body.semi_axes_m"],
+                     spin_period_s=BODY["body.spin_period_s"], frame="hill", orbit="apophis",
+                     srp_accel_1au_m_s2=BODY["body.srp_accel_1au_m_s2"])
+    rng = np.random.default_rng(node_seed(SEED, "/sc1/feature_camera"))
+    errors = SensorErrors(10.0, 1.0, 1e-3, 0.5e-3)
+    sensor = CentroidLidarSensor(body.shape, body.spin_rate, errors, feature_count=300, rng=rng)
+    samples = [s for b in batches for s in b.samples]
+    for s, t in zip(samples, [600.0, 1200.0, 1800.0, 2400.0]):
+        r = R0 + V0 * t
+        true = sensor.true_measurement(t, r)
+        measured = sensor.measure(t, r, rng)
+        assert s.valid and s.time_s == t and s.header.frame_id == "hill"
+        assert (s.header.stamp.sec, s.header.stamp.nanosec) == (int(t), 0)
+        np.testing.assert_allclose([s.true_range, s.true_azimuth, s.true_elevation], true,
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose([s.range, s.azimuth, s.elevation], measured,
+                                   rtol=1e-12, atol=1e-12)
+        assert (s.range_sigma, s.angle_sigma) == (10.0, 1e-3)
+    # range to the surface, not to the centre of mass: about |r| minus a body radius
+    assert 5100.0 < samples[0].true_range < np.linalg.norm(R0 + 600.0 * V0) - 90.0
+    ack = got["acks"][-1]
+    assert ack.node == "/sc1/feature_camera" and ack.frame == 2
+    assert dict(zip(ack.topics, ack.published_counts))["/sc1/feature_camera/measurements"] == 3
+
+
+def test_feature_camera_refuses_a_body_fixed_body(tmp_path):
+    body = {**BODY, "body.frame": "body_fixed", "body.orbit": ""}
+    lease, proc, log, log_path = _start(tmp_path, {**body, **CAMERA})
+    try:
+        assert proc.wait(timeout=60) == 1
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        log.close()
+        lease.release()
+    assert "body.frame must be 'hill'" in log_path.read_text()
