@@ -11,6 +11,11 @@ run this class, so they give the same estimates.
 the same hovering dynamics and measurement models
 (:class:`~gnc_nodes.flight.hover_filters.HoverFilter`), with the same gating, rejection
 counts and per-update statistics.
+
+A body flown in the asteroid Hill frame (``body.frame == "hill"``, the Vetrisano 2016
+Apophis benchmark) gets :class:`~gnc_nodes.flight.hill_filters.HillFilter` instead, for every
+``filter_type``: the library estimator on the non-linear Hill-frame dynamics with the
+feature camera's range and angles (sensor ``feature_camera``, the only one it accepts).
 """
 from __future__ import annotations
 
@@ -20,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
+from gnc_nodes.flight.hill_filters import RANGE_ANGLES, HillFilter
 from gnc_nodes.flight.hover_filters import HoverFilter
 from gnc_nodes.models.thrust import command_thrust
 
@@ -27,7 +33,9 @@ from gnc_nodes.models.thrust import command_thrust
 FILTER_TYPES = ("ekf", "ukf", "ehf", "uhf")
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz"]
 #: sensor node -> kind of measurement it provides to the filter
-SENSOR_KINDS = {"lidar": ALTIMETER, "navcam": OPTICAL}
+SENSOR_KINDS = {"lidar": ALTIMETER, "navcam": OPTICAL, "feature_camera": RANGE_ANGLES}
+#: sensors each body frame supports (the models of lidar / navcam are body-fixed)
+FRAME_SENSORS = {"body_fixed": ("lidar", "navcam"), "hill": ("feature_camera",)}
 
 
 def _vec(v) -> np.ndarray:
@@ -39,7 +47,15 @@ def _stamp_s(stamp) -> float:
 
 
 def measurements_from_batch(kind: str, batch) -> list[Measurement]:
-    """One sensor batch message -> filter measurements (invalid samples kept, as NaN)."""
+    """One sensor batch message -> filter measurements (invalid samples kept, as NaN).
+
+    RANGE_ANGLES (RangeAnglesArray): value [range, azimuth, elevation] (3,), sigma
+    (range_sigma, angle_sigma), time the sample's exact ``time_s``."""
+    if kind == RANGE_ANGLES:
+        return [Measurement(float(s.time_s), RANGE_ANGLES,
+                            np.array([s.range, s.azimuth, s.elevation], float) if s.valid
+                            else np.full(3, np.nan), (float(s.range_sigma), float(s.angle_sigma)))
+                for s in batch.samples]
     if kind == ALTIMETER:
         boresight = _vec(batch.boresight)
         ranges = np.where(np.asarray(batch.valid, bool), np.asarray(batch.range, float), np.nan)
@@ -165,7 +181,20 @@ class FrameNavigator:
         self.sensors = list(config.sensors)
         sig = np.asarray(config.initial_sigma, float)
         x0, P0 = np.asarray(config.initial_state, float), np.diag(sig**2)
-        if config.filter_type == "ekf":
+        frame = getattr(body, "frame", "body_fixed")
+        wrong = sorted(set(self.sensors) - set(FRAME_SENSORS.get(frame, ())))
+        if wrong:
+            raise ValueError(f"sensors {wrong} cannot be used with body.frame {frame!r}; "
+                             f"that frame supports {list(FRAME_SENSORS.get(frame, ()))}")
+        if frame == "hill":
+            if body.hill_dynamics is None:
+                raise ValueError("body.frame 'hill' needs the body's Hill-frame dynamics "
+                                 "(set body.orbit)")
+            self.filter = HillFilter(config.filter_type, body.hill_dynamics, body.shape,
+                                     body.spin_rate, x0, P0, config.accel_noise_psd,
+                                     gate_sigma=config.gate_sigma, t0=config.start_time_s,
+                                     **config.estimator_options())
+        elif config.filter_type == "ekf":
             self.filter = HoverEKF(body.gravity, body.spin_rate, x0, P0, config.accel_noise_psd,
                                    gate_sigma=config.gate_sigma, shape=body.shape,
                                    t0=config.start_time_s, dynamics=body.dynamics)
@@ -201,4 +230,4 @@ class FrameNavigator:
         """Cumulative (accepted, rejected by the gate, rejected as invalid) per measurement kind."""
         st = self.filter.stats
         return {k: (int(st.accepted[k]), int(st.gated[k]), int(st.invalid[k]))
-                for k in (ALTIMETER, OPTICAL)}
+                for k in st.accepted}

@@ -6,11 +6,14 @@ innovation gating, and publishes a NavEstimate at the frame end with the full co
 per-update NIS and cumulative accepted / rejected counts. The estimator itself is
 gnc_nodes.flight.frame_navigation.FrameNavigator (also used by the offline replay); its
 ``filter_type`` parameter selects EKF, UKF, EHF or UHF, and every NavigatorConfig field is a
-parameter of this node. See docs/nodes.md.
+parameter of this node. With ``body.frame: hill`` the state is the Hill-frame position and
+velocity, estimated from the feature camera's range and angles (sensors ``[feature_camera]``),
+and the estimate's frame_id is ``hill``. See docs/nodes.md.
 """
 from __future__ import annotations
 
-from gnc_msgs.msg import AltimeterRangeArray, NavEstimate, OpticalObservationArray, ThrustCommand
+from gnc_msgs.msg import (AltimeterRangeArray, NavEstimate, OpticalObservationArray,
+                          RangeAnglesArray, ThrustCommand)
 from gnc_nodes.flight.frame_navigation import (STATE_NAMES, FrameEstimate, FrameNavigator,
                                                NavigatorConfig)
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
@@ -19,6 +22,7 @@ from gnc_nodes.nodes.params import declare_body, to_float_array
 SENSOR_TOPICS = {  # sensor name -> (message type, topic relative to the namespace)
     "lidar": (AltimeterRangeArray, "lidar/ranges"),
     "navcam": (OpticalObservationArray, "navcam/observations"),
+    "feature_camera": (RangeAnglesArray, "feature_camera/measurements"),
 }
 
 
@@ -32,6 +36,7 @@ class NavFilter(LockstepNode):
             self.declare_parameter(name, default)
             values[name] = self.get_parameter(name).value
         self.navigator = FrameNavigator(NavigatorConfig.from_parameters(values), body)
+        self.estimate_frame_id = "hill" if body.frame == "hill" else self.frame_id
         self.pub = self.counted_publisher(NavEstimate, "nav/estimate")
         for name in self.navigator.sensors:
             msg_type, topic = SENSOR_TOPICS[name]
@@ -46,7 +51,7 @@ class NavFilter(LockstepNode):
     def _estimate_msg(self, est: FrameEstimate) -> NavEstimate:
         msg = NavEstimate()
         stamp_from_seconds(msg.header.stamp, est.t_s)
-        msg.header.frame_id = self.frame_id
+        msg.header.frame_id = self.estimate_frame_id
         msg.frame = est.frame
         msg.filter_type = self.navigator.config.filter_type
         msg.state_names = STATE_NAMES

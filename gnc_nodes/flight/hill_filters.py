@@ -1,0 +1,247 @@
+"""Navigation in the asteroid Hill frame with camera angles and LIDAR range (Vetrisano 2016).
+
+The Apophis single-spacecraft benchmark (Vetrisano 2016 §3.12, Table 12; notes
+``vetrisano_2016_filters_formation_ablation.md`` §1.2, §2.10, §2.13, §3.7) as an onboard
+filter behind the interface :class:`~gnc_nodes.flight.frame_navigation.FrameNavigator` drives
+(that of :class:`~gnc_nodes.flight.hover_filters.HoverFilter`: ``begin_frame``,
+``process_batch``, ``predict_to``, ``x``, ``P``, ``t``, ``stats``):
+
+* state x = [r (m), v (m/s)] in the Hill frame, velocity relative to the rotating Hill frame;
+* dynamics: the body's uncontrolled :class:`~gnc_nodes.models.hill.HillFrameDynamics` (point
+  mass + C20/C22 + solar tide + SRP, notes §1.2), integrated non-linearly with its STM, plus
+  the frame's commanded thrust: the open-loop acceleration and the burns, each a
+  :class:`~gnc_nodes.models.hill.ConstantAcceleration` term on the piece of the frame where it
+  acts (:class:`ThrustedHillDynamics`, split at every burn on/off time). Command vectors are
+  read as Hill-frame accelerations [m/s²];
+* process noise: state-noise compensation of a continuous white acceleration of spectral
+  density ``accel_noise_psd`` [m²/s³] per axis over each prediction step
+  (:func:`gnc_nodes.estimation.process_noise.snc_q`, model "continuous");
+* measurement: z = [range to the surface along the line of sight m, azimuth, elevation rad]
+  with the filter model :class:`~gnc_nodes.models.feature_camera.RangeAnglesModel` (angles to
+  the centre of mass, range to the rotating ellipsoid along that line; the centroid offset
+  and the sensor biases are unmodelled, as in the thesis), R = diag(σ_r², σ_a², σ_a²) from the
+  sigmas each sample advertises;
+* estimator: any of :func:`gnc_nodes.estimation.make_estimator` ("ekf", "ukf", "ehf", "uhf"),
+  χ² innovation gate at the probability of a two-sided ``gate_sigma``-σ interval (as the
+  hovering filters), invalid (NaN, non-positive sigma, innovation covariance not positive
+  definite) and stale samples rejected without touching the state; all counted.
+
+With no thrust and one frame per measurement interval, the estimates are those of the library
+filters driven directly as :func:`gnc_nodes.experiments.apophis_filters.run_single` drives them
+(test/test_hill_filters.py). Units SI; simulation seconds.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from gnc_nodes.estimation import make_estimator, snc_q
+from gnc_nodes.flight.hover_ekf import Measurement, UpdateResult
+from gnc_nodes.flight.hover_filters import gate_probability
+from gnc_nodes.models.feature_camera import RangeAnglesModel
+from gnc_nodes.models.hill import ConstantAcceleration
+from gnc_nodes.models.thrust import Burn, ThrustSchedule
+
+__all__ = ["RANGE_ANGLES", "HillFilterStats", "ThrustedHillDynamics", "HillFilter"]
+
+#: measurement kind of the feature camera + LIDAR: value [range m, azimuth rad, elevation rad]
+#: (3,), sigma (range_sigma_m, angle_sigma_rad)
+RANGE_ANGLES = "range_angles"
+
+
+class HillFilterStats:
+    """Counters per measurement kind, as :class:`~gnc_nodes.flight.hover_ekf.FilterStats`:
+    accepted, gated (NIS above the gate), invalid (NaN, bad sigma, stale, S not positive definite)."""
+
+    def __init__(self, kinds=(RANGE_ANGLES,)):
+        self.accepted = {k: 0 for k in kinds}
+        self.gated = {k: 0 for k in kinds}
+        self.invalid = {k: 0 for k in kinds}
+        self.consecutive_gated = 0
+
+    def as_dict(self):
+        return {"accepted": dict(self.accepted), "gated": dict(self.gated),
+                "invalid": dict(self.invalid), "consecutive_gated": self.consecutive_gated}
+
+
+class ThrustedHillDynamics:
+    """DynamicsModel (n = 6): Hill-frame dynamics with a piecewise-constant thrust.
+
+    base: :class:`~gnc_nodes.models.hill.HillFrameDynamics` (uncontrolled); schedule: the
+    frame's :class:`~gnc_nodes.models.thrust.ThrustSchedule` (open loop + burns, Hill axes,
+    m/s²). Each propagation is split at the on/off times inside it; a piece with thrust is
+    integrated with ``base.with_terms(ConstantAcceleration(acc))``, a piece without with
+    ``base`` itself (so a coasting frame is exactly the uncontrolled model). STMs compose.
+    """
+
+    n = 6
+
+    def __init__(self, base, schedule: ThrustSchedule | None = None):
+        self.base = base
+        self.schedule = ThrustSchedule() if schedule is None else schedule
+
+    def _pieces(self, t0, t1):
+        for ta, tb, acc in self.schedule.segments(t0, t1):
+            yield ta, tb, (self.base.with_terms(ConstantAcceleration(acc)) if np.any(acc)
+                           else self.base)
+
+    def _check(self, t0, t1):
+        if t1 < t0:
+            raise ValueError(f"backward propagation {t0} -> {t1} s is not supported")
+
+    def propagate(self, x, t0: float, t1: float) -> np.ndarray:
+        self._check(t0, t1)
+        x = np.asarray(x, float).reshape(6).copy()
+        for ta, tb, dyn in self._pieces(t0, t1):
+            x = dyn.propagate(x, ta, tb)
+        return x
+
+    def propagate_many(self, X, t0: float, t1: float) -> np.ndarray:
+        self._check(t0, t1)
+        X = np.asarray(X, float).copy()
+        for ta, tb, dyn in self._pieces(t0, t1):
+            X = dyn.propagate_many(X, ta, tb)
+        return X
+
+    def propagate_stm(self, x, t0: float, t1: float):
+        self._check(t0, t1)
+        x = np.asarray(x, float).reshape(6).copy()
+        phi = np.eye(6)
+        for ta, tb, dyn in self._pieces(t0, t1):
+            x, phi_piece = dyn.propagate_stm(x, ta, tb)
+            phi = phi_piece @ phi
+        return x, phi
+
+
+class HillFilter:
+    """A :mod:`gnc_nodes.estimation` estimator on the Hill-frame state with HoverFilter's interface.
+
+    filter_type: "ekf", "ukf", "ehf" or "uhf"; dynamics: the body's uncontrolled
+    :class:`~gnc_nodes.models.hill.HillFrameDynamics` (``SmallBody.hill_dynamics``);
+    ellipsoid: the onboard shape (body frame, :class:`~gnc_nodes.models.shape.Ellipsoid`) for
+    the range model; spin_rate [rad/s]: the body turns about Hill +z, aligned at
+    t = spin_angle_at_epoch_rad = 0 (:func:`gnc_nodes.models.hill.body_rotation`); x0 (6,),
+    P0 (6, 6) [m, m/s] at t0 [s]; accel_noise_psd q [m²/s³]; gate_sigma: n-σ-equivalent χ²
+    gate (None-gate above ~8.3 σ, :func:`~gnc_nodes.flight.hover_filters.gate_probability`);
+    range_sigma [m], angle_sigma [rad]: used when a measurement carries no sigma; ``options``:
+    the estimator's keyword arguments (UKF/UHF ``alpha``, ``beta``, ``kappa``; EHF/UHF
+    ``alpha_inf``, ``rho``).
+
+    Update outcomes: :class:`~gnc_nodes.flight.hover_ekf.UpdateResult` with reason "ok",
+    "gated" (NIS reported), "invalid" or "stale"; counted in ``stats`` under
+    :data:`RANGE_ANGLES`. ``last_innovation`` / ``last_S`` hold the last update's ν and S.
+    """
+
+    def __init__(self, filter_type: str, dynamics, ellipsoid, spin_rate, x0, P0, accel_noise_psd,
+                 gate_sigma=5.0, t0=0.0, range_sigma=10.0, angle_sigma=1e-3,
+                 spin_angle_at_epoch_rad=0.0, **options):
+        if not hasattr(ellipsoid, "semi_axes"):
+            raise ValueError("HillFilter needs an ellipsoid onboard shape for the range model, "
+                             f"got {type(ellipsoid).__name__}")
+        if not accel_noise_psd > 0:
+            raise ValueError(f"accel_noise_psd must be > 0, got {accel_noise_psd!r}")
+        self.estimator = make_estimator(filter_type, np.asarray(x0, float).reshape(6),
+                                        np.asarray(P0, float).reshape(6, 6), **options)
+        self.filter_type = self.estimator.name
+        self.base_dynamics = dynamics
+        self.ellipsoid = ellipsoid
+        self.spin_rate = float(spin_rate)
+        self.spin_angle0 = float(spin_angle_at_epoch_rad)
+        self.accel_sigma = math.sqrt(float(accel_noise_psd))
+        self.range_sigma = float(range_sigma)
+        self.angle_sigma = float(angle_sigma)
+        self.gate_probability = gate_probability(gate_sigma)
+        self._t = float(t0)
+        self.frame = (self._t, self._t)
+        self.stats = HillFilterStats()
+        self.last_innovation = None
+        self.last_S = None
+        self.dynamics = ThrustedHillDynamics(dynamics)
+
+    # ------------------------------------------------------------------ state access
+    @property
+    def x(self):
+        """State estimate (6,) [m, m/s], Hill frame, at time ``t`` (copy)."""
+        return self.estimator.x.copy()
+
+    @property
+    def P(self):
+        """State covariance (6, 6) at time ``t`` (copy)."""
+        return self.estimator.P.copy()
+
+    @property
+    def t(self):
+        """Filter time [s]."""
+        return self._t
+
+    # ------------------------------------------------------------------ time update
+    def begin_frame(self, t_start, t_end, open_loop_acc, burns: Sequence[Burn] = ()):
+        """Propagate to t_start with the previous frame's thrust, then install this frame's
+        open-loop acceleration (3,) and burns [m/s², Hill axes]."""
+        if t_start > self._t:
+            self.predict_to(t_start)
+        self.frame = (float(t_start), float(t_end))
+        self.dynamics = ThrustedHillDynamics(self.base_dynamics,
+                                             ThrustSchedule(open_loop_acc, burns))
+
+    def process_noise(self, t0: float, t1: float) -> np.ndarray:
+        """SNC Q (6, 6) of the white acceleration over [t0, t1] (continuous model)."""
+        return snc_q(t1 - t0, self.accel_sigma, 3, "continuous")
+
+    def predict_to(self, t):
+        """Propagate the estimator to time t [s] (no-op if t <= current time)."""
+        if t <= self._t:
+            return
+        self.estimator.predict(self.dynamics, self._t, t, self.process_noise(self._t, t))
+        self._t = float(t)
+
+    # ------------------------------------------------------------------ measurement update
+    def _reject(self, dof, reason):
+        self.stats.invalid[RANGE_ANGLES] += 1
+        return UpdateResult(False, np.nan, dof, reason)
+
+    def update_range_angles(self, t, z, sigma=None) -> UpdateResult:
+        """Fuse one [range m, azimuth rad, elevation rad] sample (Hill frame) taken at t [s].
+
+        sigma: (range_sigma_m, angle_sigma_rad) or None (the filter defaults). Non-finite
+        values or sigmas <= 0 are "invalid", a time before the filter time "stale"; neither
+        touches the state.
+        """
+        rs, as_ = (self.range_sigma, self.angle_sigma) if sigma is None else sigma
+        z = np.asarray(z, float)
+        if not (z.shape == (3,) and np.all(np.isfinite(z)) and math.isfinite(t)
+                and rs > 0.0 and as_ > 0.0 and math.isfinite(rs) and math.isfinite(as_)):
+            return self._reject(3, "invalid")
+        if t < self._t:
+            return self._reject(3, "stale")
+        self.predict_to(t)
+        model = RangeAnglesModel(self.ellipsoid, self.spin_rate, t, self.spin_angle0)
+        R = np.diag([rs * rs, as_ * as_, as_ * as_])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            res = self.estimator.update(z, model, R, self.gate_probability)
+        self.last_innovation, self.last_S = res.innovation, res.S
+        if res.accepted:
+            self.stats.accepted[RANGE_ANGLES] += 1
+            self.stats.consecutive_gated = 0
+            return UpdateResult(True, res.nis, res.dof, "ok")
+        if res.reason == "gated":
+            self.stats.gated[RANGE_ANGLES] += 1
+            self.stats.consecutive_gated += 1
+            return UpdateResult(False, res.nis, res.dof, "gated")
+        return self._reject(res.dof, "invalid")
+
+    def process_batch(self, measurements: Sequence[Measurement]):
+        """Fuse a frame's measurements in time order (ties by kind); [(Measurement, UpdateResult)].
+
+        Only :data:`RANGE_ANGLES` measurements are accepted here; any other kind (a
+        body-fixed lidar or navcam sample) raises ValueError.
+        """
+        out = []
+        for m in sorted(measurements, key=lambda m: (m.t, m.sensor)):
+            if m.sensor != RANGE_ANGLES:
+                raise ValueError(f"HillFilter: measurement kind {m.sensor!r} is not supported in "
+                                 f"the Hill frame (only {RANGE_ANGLES!r})")
+            out.append((m, self.update_range_angles(m.t, m.value, m.sigma)))
+        return out
