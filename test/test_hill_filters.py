@@ -12,7 +12,8 @@ The truth arc, sensor and measurements come from gnc_nodes.experiments.apophis_f
   stay inside 3σ; with the benchmark's biased centroid sensor the RMS error is at the
   Table 12 level (the thesis's filters are not consistent there either: biases unmodelled);
 * NaN / invalid / stale samples and gated outliers are rejected without touching the state
-  and counted; thrust is integrated piecewise, not ignored.
+  and counted; thrust is integrated piecewise, not ignored;
+* a recorded RangeAnglesArray decodes (mcap_ros2, the replay's path) to the same measurements.
 """
 from __future__ import annotations
 
@@ -242,3 +243,35 @@ def test_thrust_is_integrated_piecewise(body, arc):
     pushed.predict_to(600.0)
     dv = open_loop * 600.0 + burn.acc * 50.0
     np.testing.assert_allclose(pushed.x[3:] - coast.x[3:], dv, rtol=0, atol=1e-6)   # + Coriolis
+
+
+def test_recorded_range_angles_decode_to_the_same_measurements(tmp_path, arc):
+    """The bag path of the replay: a RangeAnglesArray recorded with the recorder's BagWriter
+    (full ros2msg schema) decodes with mcap_ros2 into the measurements of the live message."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rclpy.serialization import serialize_message
+
+    from gnc_msgs.msg import RangeAngles, RangeAnglesArray
+    from gnc_nodes.bag import BagWriter
+
+    msg = RangeAnglesArray(frame=3, sensor="feature_camera")
+    msg.header.frame_id = "hill"
+    for t, z, valid in [(600.0, arc.z_model[1], True), (1200.0, [np.nan] * 3, False)]:
+        msg.samples.append(RangeAngles(time_s=t, range=float(z[0]), azimuth=float(z[1]),
+                                       elevation=float(z[2]), valid=valid,
+                                       range_sigma=SIGMAS[0], angle_sigma=SIGMAS[1]))
+    topic = "/sc1/feature_camera/measurements"
+    writer = BagWriter(tmp_path)
+    writer.add_topic(topic, "gnc_msgs/msg/RangeAnglesArray")
+    writer.write(topic, serialize_message(msg), 1)
+    writer.close()
+    with open(writer.path, "rb") as f:
+        decoded = [m.decoded_message for m in make_reader(
+            f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()]
+    assert len(decoded) == 1 and decoded[0].frame == 3
+    live = measurements_from_batch(RANGE_ANGLES, msg)
+    replayed = measurements_from_batch(RANGE_ANGLES, decoded[0])
+    for a, b in zip(live, replayed, strict=True):
+        assert (a.t, a.sensor, a.sigma) == (b.t, b.sensor, b.sigma)
+        np.testing.assert_array_equal(a.value, b.value)
