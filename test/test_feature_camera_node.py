@@ -42,7 +42,8 @@ V0 = np.array([0.01, 0.02, -0.005])           # straight line: the Hermite segme
 
 def _start(tmp_path, params):
     lease = DomainLease()
-    params = {"feature_camera": {"spacecraft": "sc1", "seed": SEED, **params, "expected_subscribers": [
+    params = {"feature_camera": {"spacecraft": "sc1", "seed": SEED, "frame_id": "apophis_hill",
+                                 **params, "expected_subscribers": [
         "/sc1/feature_camera/measurements=1", "/gnc/ack=1", "/gnc/ready=1"]}}
     files = write_param_files(params, {"feature_camera": "/sc1/feature_camera"}, tmp_path)
     log_path = tmp_path / "feature_camera.log"
@@ -56,7 +57,7 @@ def _start(tmp_path, params):
 
 
 def _segment(frame, t0, t1):
-    times = [t0, t1] if t1 > t0 else [t0]
+    times = [t0, t1] if t1 > t0 else [t0]     # frame 0: one knot, as truth_sim sends it
     r = np.array([R0 + V0 * t for t in times])
     return TrajectorySegment(frame=frame, spacecraft="sc1", time_s=to_float_array(times),
                              position=to_float_array(r.ravel()),
@@ -105,8 +106,8 @@ def test_feature_camera_publishes_the_sensor_model_samples(tmp_path):
         lease.release()
 
     batches = sorted(got["batches"], key=lambda b: b.frame)
-    assert [len(b.samples) for b in batches] == [0, 3, 1]     # t = 600, 1200, 1800 | 2400 s
-    assert all(b.sensor == "feature_camera" and b.header.frame_id == "hill" for b in batches)
+    assert [len(b.samples) for b in batches] == [1, 3, 1]     # t = 0 | 600, 1200, 1800 | 2400 s
+    assert all(b.sensor == "feature_camera" and b.header.frame_id == "apophis_hill" for b in batches)
     # the same sensor, from the same body and the node's stream
     body = make_body("point_mass", gm_m3_s2=BODY["body.gm_m3_s2"],
                      semi_axes_m=BODY["body.semi_axes_m"],
@@ -116,11 +117,11 @@ def test_feature_camera_publishes_the_sensor_model_samples(tmp_path):
     errors = SensorErrors(10.0, 1.0, 1e-3, 0.5e-3)
     sensor = CentroidLidarSensor(body.shape, body.spin_rate, errors, feature_count=300, rng=rng)
     samples = [s for b in batches for s in b.samples]
-    for s, t in zip(samples, [600.0, 1200.0, 1800.0, 2400.0]):
+    for s, t in zip(samples, [0.0, 600.0, 1200.0, 1800.0, 2400.0], strict=True):
         r = R0 + V0 * t
         true = sensor.true_measurement(t, r)
         measured = sensor.measure(t, r, rng)
-        assert s.valid and s.time_s == t and s.header.frame_id == "hill"
+        assert s.valid and s.time_s == t and s.header.frame_id == "apophis_hill"
         assert (s.header.stamp.sec, s.header.stamp.nanosec) == (int(t), 0)
         np.testing.assert_allclose([s.true_range, s.true_azimuth, s.true_elevation], true,
                                    rtol=1e-12, atol=1e-12)
@@ -128,7 +129,7 @@ def test_feature_camera_publishes_the_sensor_model_samples(tmp_path):
                                    rtol=1e-12, atol=1e-12)
         assert (s.range_sigma, s.angle_sigma) == (10.0, 1e-3)
     # range to the surface, not to the centre of mass: about |r| minus a body radius
-    assert 5100.0 < samples[0].true_range < np.linalg.norm(R0 + 600.0 * V0) - 90.0
+    assert 5100.0 < samples[0].true_range < np.linalg.norm(R0) - 90.0
     ack = got["acks"][-1]
     assert ack.node == "/sc1/feature_camera" and ack.frame == 2
     assert dict(zip(ack.topics, ack.published_counts))["/sc1/feature_camera/measurements"] == 3

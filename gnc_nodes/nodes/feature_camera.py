@@ -2,8 +2,9 @@
 range to the surface point along that line of sight (Vetrisano 2016 §3.12.1-3.12.2), in the
 asteroid Hill frame, with white noise and constant biases.
 
-Per frame it samples the truth segment (Hill frame) at ``rate_hz`` and publishes all samples
-of the frame in one RangeAnglesArray; the physics is
+Per frame it samples the truth segment (Hill frame) at ``rate_hz`` (t = n / rate, including
+the epoch in the initialisation frame 0) and publishes all samples of the frame in one
+RangeAnglesArray; the physics is
 :class:`gnc_nodes.models.feature_camera.CentroidLidarSensor`. Needs ``body.frame: hill`` and an
 ellipsoid body shape. See docs/nodes.md.
 """
@@ -18,9 +19,6 @@ from gnc_nodes.models.feature_camera import TABLE12_ERRORS, CentroidLidarSensor,
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body
 from gnc_nodes.nodes.sensor_common import sample_times, segment_trajectory
-
-FRAME_ID = "hill"
-
 
 class FeatureCamera(LockstepNode):
     def __init__(self):
@@ -56,21 +54,27 @@ class FeatureCamera(LockstepNode):
     def on_frame(self, tick, inputs) -> None:
         out = RangeAnglesArray()
         stamp_from_seconds(out.header.stamp, tick.t_end_s)
-        out.header.frame_id = FRAME_ID
+        out.header.frame_id = self.frame_id
         out.frame = tick.frame
         out.sensor = "feature_camera"
         # n / rate is not exact for rates like 1/600 Hz (1799.9999999999998 s): snap the
         # instants to the nanosecond of the stamps, so that time_s and the stamp agree
         times = np.round(sample_times(tick.t_start_s, tick.t_end_s, self.rate_hz) * 1e9) / 1e9
+        n0 = tick.t_start_s * self.rate_hz
+        if tick.frame == 0 and abs(n0 - round(n0)) < 1e-9:
+            # the epoch is a grid instant that no (t_start, t_end] frame covers: sample it in
+            # the initialisation frame, so the filter starts from a measurement (as the
+            # thesis's filters and apophis_filters.run_single do)
+            times = np.array([tick.t_start_s])
         if times.size:
-            r, _ = segment_trajectory(inputs["segment"]).sample(times)
+            r = _positions(inputs["segment"], times)
             out.samples = [self._sample(t, rk) for t, rk in zip(times.tolist(), r)]
         self.pub.publish(out)
 
     def _sample(self, t: float, r_hill) -> RangeAngles:
         s = RangeAngles()
         stamp_from_seconds(s.header.stamp, t)
-        s.header.frame_id = FRAME_ID
+        s.header.frame_id = self.frame_id
         s.time_s = t
         s.range_sigma = float(self.sensor.errors.range_sigma_m)
         s.angle_sigma = float(self.sensor.errors.angle_sigma_rad)
@@ -84,6 +88,13 @@ class FeatureCamera(LockstepNode):
         s.true_range, s.true_azimuth, s.true_elevation = (float(v) for v in true)
         s.range, s.azimuth, s.elevation = (float(v) for v in measured)
         return s
+
+
+def _positions(seg, times) -> np.ndarray:
+    """(k, 3) truth positions at ``times``; a one-knot segment (frame 0) is its knot."""
+    if len(seg.time_s) == 1:
+        return np.tile(np.asarray(seg.position, float)[:3], (len(times), 1))
+    return segment_trajectory(seg).sample(times)[0]
 
 
 def main(args=None):

@@ -7,8 +7,8 @@ per-update NIS and cumulative accepted / rejected counts. The estimator itself i
 gnc_nodes.flight.frame_navigation.FrameNavigator (also used by the offline replay); its
 ``filter_type`` parameter selects EKF, UKF, EHF or UHF, and every NavigatorConfig field is a
 parameter of this node. With ``body.frame: hill`` the state is the Hill-frame position and
-velocity, estimated from the feature camera's range and angles (sensors ``[feature_camera]``),
-and the estimate's frame_id is ``hill``. See docs/nodes.md.
+velocity, estimated from the feature camera's range and angles (sensors ``[feature_camera]``).
+See docs/nodes.md.
 """
 from __future__ import annotations
 
@@ -36,7 +36,6 @@ class NavFilter(LockstepNode):
             self.declare_parameter(name, default)
             values[name] = self.get_parameter(name).value
         self.navigator = FrameNavigator(NavigatorConfig.from_parameters(values), body)
-        self.estimate_frame_id = "hill" if body.frame == "hill" else self.frame_id
         self.pub = self.counted_publisher(NavEstimate, "nav/estimate")
         for name in self.navigator.sensors:
             msg_type, topic = SENSOR_TOPICS[name]
@@ -51,7 +50,7 @@ class NavFilter(LockstepNode):
     def _estimate_msg(self, est: FrameEstimate) -> NavEstimate:
         msg = NavEstimate()
         stamp_from_seconds(msg.header.stamp, est.t_s)
-        msg.header.frame_id = self.estimate_frame_id
+        msg.header.frame_id = self.frame_id
         msg.frame = est.frame
         msg.filter_type = self.navigator.config.filter_type
         msg.state_names = STATE_NAMES

@@ -3,7 +3,7 @@
 # azimuth / elevation in the asteroid Hill frame, and the LIDAR range along that line to the
 # surface point it hits (not to the centre of mass). Measured values carry white noise plus
 # constant biases; the filter is told only the 1-sigma noise (biases are unmodelled errors).
-std_msgs/Header header      # stamp = measurement time; frame_id = hill
+std_msgs/Header header      # stamp = measurement time; frame_id = the Hill frame (scenario frame_id)
 float64 time_s              # [s] measurement time (simulation time, exact)
 float64 range               # [m] measured range to the surface along the centroid line of sight
 float64 azimuth             # [rad] measured atan2(l_y, l_x) of the line of sight l, Hill axes, in [-pi, pi)
