@@ -107,6 +107,7 @@ NODE_SPECS: dict[str, NodeSpec] = {
                    ACK_TOPIC: "gnc_msgs/msg/Ack",
                    "/{sc}/lidar/ranges": "gnc_msgs/msg/AltimeterRangeArray",
                    "/{sc}/navcam/observations": "gnc_msgs/msg/OpticalObservationArray",
+                   "/{sc}/feature_camera/measurements": "gnc_msgs/msg/RangeAnglesArray",
                    "/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand",
                    "/{sc}/truth/state": "gnc_msgs/msg/SpacecraftState"},
         subscribes={ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},

@@ -246,6 +246,10 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
             if getattr(s.nodes, sensor) is not None:
                 problems.append(f"nodes.{sensor}: a body-fixed sensor; not available with "
                                 "body.frame 'hill' (use feature_camera)")
+        nf_hill = s.nodes.nav_filter
+        if nf_hill is not None and nf_hill.sensors != ["feature_camera"]:
+            problems.append(f"nodes.nav_filter.sensors: {nf_hill.sensors} in the Hill frame; "
+                            "expected [feature_camera]")
     elif s.body.orbit:
         problems.append("body.orbit: only for body.frame 'hill'")
     if s.nodes.truth_sim.disturbance_srp_fraction_sigma > 0 and not hill:

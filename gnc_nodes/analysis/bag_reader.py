@@ -647,6 +647,7 @@ def run_topics(spacecraft: str) -> dict[str, str]:
         "truth": f"{ns}/truth/state", "segment": f"{ns}/truth/segment", "estimates": f"{ns}/nav/estimate",
         "touchdown": f"{ns}/truth/touchdown",
         "lidar": f"{ns}/lidar/ranges", "navcam": f"{ns}/navcam/observations",
+        "feature_camera": f"{ns}/feature_camera/measurements",
         "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
         "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",
     }

@@ -1,6 +1,7 @@
 """Post-run PNG plots of one run (matplotlib, Agg canvas, no display, no pyplot state).
 
-Frame: small-body-fixed rotating frame; time axes in hours since the first
+Frame: small-body-fixed rotating frame (or the asteroid's Hill frame where the scenario flies
+there, ``body_frame`` of the scenario info); time axes in hours since the first
 truth sample. Every function writes one file and returns its path; a panel
 without data in the bag says so instead of failing.
 
@@ -77,12 +78,17 @@ def _outline(ax, info, i, j, scale):
 
 
 def plot_trajectory(run, path, info) -> Path:
-    """Body-fixed trajectory: x-y, x-z, y-z projections (top: with body; bottom: about the hover point)."""
+    """Trajectory in the flight frame (body-fixed, or the Hill frame with the body outline at
+    its t = 0 orientation): x-y, x-z, y-z projections (top: with body; bottom: about the hover
+    point, or the mean position of a coasting run)."""
     fig = _fig(13, 8.5)
     axes = fig.subplots(2, 3)
-    fig.suptitle(_title(run, info, "Body-fixed trajectory"))
+    hill = info.get("body_frame") == "hill"
+    fig.suptitle(_title(run, info, "Hill-frame trajectory (x: Sun to asteroid)" if hill
+                        else "Body-fixed trajectory"))
     r = run.segment.r if len(run.segment) else run.truth.r
-    r0 = np.asarray(info["hover_point_m"], float) if info.get("hover_point_m") is not None else None
+    r0 = (np.asarray(info["hover_point_m"], float)
+          if info.get("hover_point_m") is not None and info.get("guidance_mode") != "coast" else None)
     ext = max([np.abs(r).max() if len(r) else 0.0, np.abs(r0).max() if r0 is not None else 0.0,
                np.max(info.get("semi_axes_m") or [0.0])])
     scale, unit = (1e3, "km") if ext > 5e3 else (1.0, "m")
@@ -121,7 +127,8 @@ def plot_estimation_error(run, path, info) -> Path:
     """Position [m] and velocity [mm/s] error per axis with +/-3 sigma envelopes (6 panels)."""
     fig = _fig(13, 8.5)
     axes = fig.subplots(3, 2, sharex=True)
-    fig.suptitle(_title(run, info, "Estimation error (estimate − truth), body-fixed frame"))
+    frame = "Hill frame" if info.get("body_frame") == "hill" else "body-fixed frame"
+    fig.suptitle(_title(run, info, f"Estimation error (estimate − truth), {frame}"))
     al = scoring.align_run(run) if len(run.estimates) and len(run.truth) else None
     t_from = run.t_span[0] + float(info.get("score_after_s", 3600.0))
     for col, (names, scale, unit) in enumerate(((scoring.POSITION_NAMES, 1.0, "m"),
@@ -331,12 +338,15 @@ def make_plots(run, out_dir, scenario_info: dict | None = None) -> list[Path]:
     """Write trajectory, estimation_error, altitude, delta_v and jacobi PNGs into ``out_dir``,
     and descent.png for a run that ended by touchdown.
 
-    Returns the written paths (always the first five; panels without data say so).
+    Returns the written paths (the first five — trajectory and estimation_error only for a
+    Hill-frame run; panels without data say so).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     info = dict(scenario_info or {})
-    paths = [fn(run, out / name, info) for name, fn in PLOTS.items()]
+    # the Hill frame has no hovering altitude, dead-band or Jacobi integral; a coast no ΔV
+    skip = {"altitude.png", "jacobi.png", "delta_v.png"} if info.get("body_frame") == "hill" else set()
+    paths = [fn(run, out / name, info) for name, fn in PLOTS.items() if name not in skip]
     if run.touchdown is not None:
         paths.append(plot_descent(run, out / "descent.png", info))
     return paths

@@ -225,6 +225,8 @@ def delta_v_summary(run, info) -> dict:
     }
     r0 = info.get("hover_point_m")
     gm, w = _body_constants(run, info)
+    if info.get("guidance_mode", "gdts_hover") != "gdts_hover":
+        r0 = None   # the ideal hovering cost belongs to hovering (descent/translation/coast: none)
     if r0 is not None and gm and w:
         r0 = np.asarray(r0, float)
         rr = float(resonance_radius(gm, w))
@@ -237,7 +239,7 @@ def delta_v_summary(run, info) -> dict:
                     "ideal_delta_v_per_day_table51_m_s": table,
                     "ideal_delta_v_per_day_m_s": table, "ideal_source": "table_5_1_point_mass"})
     a0 = info.get("nominal_acceleration_m_s2")
-    if a0 is not None:
+    if a0 is not None and r0 is not None:
         a0n = float(np.linalg.norm(np.atleast_1d(np.asarray(a0, float))))
         out.update({"nominal_acceleration_m_s2": a0n, "ideal_delta_v_per_day_a0_m_s": a0n * SECONDS_PER_DAY,
                     "ideal_delta_v_per_day_m_s": a0n * SECONDS_PER_DAY, "ideal_source": "nominal_acceleration"})
@@ -395,11 +397,12 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
     recording. JSON-serialisable as is (``json.dumps(..., allow_nan=False)``).
     """
     info = dict(scenario_info or {})
+    hill = info.get("body_frame") == "hill"   # no altitude dead-band and no Jacobi integral
     sections = {
         "timing": _timing(run, info),
-        "hover": _hover(run, info),
+        "hover": {} if hill else _hover(run, info),
         "delta_v": delta_v_summary(run, info),
-        "jacobi": _jacobi(run),
+        "jacobi": {} if hill else _jacobi(run),
         "estimation": _estimation(run, info),
         "measurements": _measurements(run),
         "events": _events(run, info),

@@ -42,9 +42,9 @@ def node_seed(seed: int, node_name: str) -> int:
 
 def stamp_from_seconds(msg_stamp, t_s: float) -> None:
     """Fill a builtin_interfaces/Time from simulation seconds (non-negative)."""
-    sec = int(np.floor(t_s))
-    msg_stamp.sec = sec
-    msg_stamp.nanosec = int(round((t_s - sec) * 1e9)) % 1_000_000_000
+    # round to the nanosecond first, so 1799.9999999999998 s is 1800 s + 0 ns, not 1799 s + 0 ns
+    total_ns = int(round(t_s * 1e9))
+    msg_stamp.sec, msg_stamp.nanosec = divmod(total_ns, 1_000_000_000)
 
 
 class CountedPublisher:

@@ -1,0 +1,81 @@
+"""Mission: Vetrisano (2016) Ch. 3.12.3 single spacecraft at Apophis, through the node graph.
+
+scenarios/apophis_single.yaml: 1 day of free drift in the asteroid's Hill frame (truth_sim in
+Hill mode with the frame-constant a_w and 20 % SRP disturbances), feature_camera (angles to
+the centroid of the visible features + LIDAR range to the surface along that line, with
+biases), nav_filter = UHF in the Hill frame, guidance = coast; ≈10 s wall. Notes
+``vetrisano_2016_filters_formation_ablation.md`` §1.2-1.3, §2.10, §2.13, §3.7.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import fly_scenario
+
+pytestmark = [pytest.mark.ros, pytest.mark.mission]
+
+
+@pytest.fixture(scope="module")
+def apophis(tmp_path_factory):
+    return fly_scenario("apophis_single", tmp_path_factory, wall_timeout_s=300)
+
+
+def test_runs_the_day_in_the_hill_frame(apophis):
+    run_dir, summary, run = apophis
+    assert summary["run_ok"], summary["failures"]
+    assert summary["sim_duration_s"] == pytest.approx(86400.0)
+    assert not summary["impact"] and not summary["escape"]
+    assert summary["delta_v_total_m_s"] == 0.0                  # coast: nothing fires
+    assert "jacobi.png" not in summary["plots"] and "trajectory.png" in summary["plots"]
+    assert set(run.estimates.state_names) == {"x", "y", "z", "vx", "vy", "vz"}
+    assert run.estimates.filter_type == "uhf" and len(run.estimates) == 145
+    assert np.all(np.isfinite(run.estimates.x)) and np.all(np.isfinite(run.estimates.P))
+
+
+def test_truth_follows_the_hill_dynamics_plus_the_stated_disturbances(apophis):
+    """Frame to frame, the recorded truth minus the undisturbed Hill model of the scenario's
+    body (point mass + C20/C22 + solar tide + SRP) leaves the frame-constant disturbance: a = 2 Δv / Δt for a constant
+    acceleration over a 600-s coast (Δr = a Δt²/2 to < 1e-3 relative here). Its y/z parts
+    must scatter with the stated a_w σ = 1e-9 m/s² and its x part with 0.2 × SRP(t)
+    (σ of the normalised x residual within 25 % of 1 over 144 frames: the 95 % range of a
+    sample σ from 288 / 144 draws is ±8 % / ±12 %)."""
+    from gnc_nodes.models.hill import AU_M, hill_dynamics_for_body
+    _, _, run = apophis
+    tr = run.truth
+    dyn = hill_dynamics_for_body("apophis", 1.801599, (191.0, 135.0, 95.0), 2 * np.pi / 108001.19,
+                                 2.18871e-7)
+    x = np.hstack([tr.r, tr.v])
+    dt = np.diff(tr.t)
+    free = np.array([dyn.propagate(x[k], tr.t[k], tr.t[k + 1]) for k in range(len(dt))])
+    accel = 2.0 * (x[1:, :3] - free[:, :3]) / dt[:, None] ** 2   # Δr = a Δt² / 2
+    srp = np.array([0.2 * 2.18871e-7 * (AU_M / dyn.orbit.state(t).radius_m) ** 2 for t in tr.t[:-1]])
+    assert np.std(accel[:, 1:]) == pytest.approx(1e-9, rel=0.25)
+    assert np.std(accel[:, 0] / srp) == pytest.approx(1.0, rel=0.25)
+
+
+def test_uhf_navigation_accuracy_and_consistency(apophis):
+    """Table 12 (notes §2.13): UHF RMS position 18.3 m, velocity 0.83 mm/s over the day.
+    Not reproduced (issue #4 note): this filter, whose SNC covers the SRP noise, does better
+    in position (≈9 m) and worse in velocity (≈2.3 mm/s, the RMS includes the 1 cm/s initial
+    error). Asserted: position RMS < 18.3 m × 1.2, velocity RMS < 5 mm/s, and ≥ 85 % of the
+    scored error samples inside ±3σ (the unestimated sensor biases and the centroid offset
+    make x, the radial, the weakest axis, as in the thesis)."""
+    _, summary, _ = apophis
+    assert summary["position_error_rms_m"] < 18.3 * 1.2
+    assert summary["velocity_error_rms_m_s"] < 5e-3
+    assert summary["fraction_inside_3sigma"] >= 0.85
+    counts = summary["measurements"]["per_sensor"]
+    assert counts, summary["measurements"]
+
+
+def test_offline_replay_reproduces_the_recorded_estimates(apophis):
+    """The same FrameNavigator over the bag (gnc tune's path) gives the node's estimates,
+    bit for bit (same code, same float64 inputs, same order)."""
+    from gnc_nodes.replay import load_replay_inputs, offline_replay, recorded_filter_config
+    run_dir, _, _ = apophis
+    inputs = load_replay_inputs(run_dir)
+    config, body = recorded_filter_config(run_dir)
+    result = offline_replay(inputs, config, body)
+    assert np.array_equal(result.x, inputs.recorded.x)
+    assert np.array_equal(result.P, inputs.recorded.P)
