@@ -48,6 +48,24 @@ Recorded (:class:`HoverResult`): total ΔV (executed |ΔV| summed), range error 
 (Tab. 6.9, §6.3.1): ΔV 3.3575 / 3.3104 / 3.3171 m/s at 10 km / 1 km / 100 m (±3 % in the
 notes), range error ≈ 400 m at 10 km and ≈ 5 m at 100 m, σ_CSRP best ≈ 0.5 % (better farther),
 σ_R best ≈ 0.3 % (better closer), μ not reduced at 1 km, ≈ 200 % at 100 m.
+
+Measured with this module (300 days, seed 0, ``design="smoother"``, 299 burns; 11-14 min wall
+per case on a shared 2-core machine):
+
+=========  ============  ========  ===============  ==========  =======  =======  =======
+d_hov      total ΔV m/s  Tab. 6.9  range err RMS*   1σ range    σ_CSRP   σ_R/R    σ_μ/μ
+=========  ============  ========  ===============  ==========  =======  =======  =======
+10 km      3.2669        3.3575    573 m (~400 m)   433 m       0.15 %   1.17 %   500 %
+1 km       3.2937        3.3104    22 m             22 m        0.15 %   0.37 %   500 %
+100 m      3.3054        3.3171    3.9 m (~5 m)     2.9 m       0.49 %   0.19 %   194 %
+=========  ============  ========  ===============  ==========  =======  =======  =======
+
+(*) over the last 100 days. ΔV within −2.7 / −0.5 / −0.35 % of Tab. 6.9: the 10-km deficit is
+the stand-in's missing Earth gradient plus the solar tide (floor × (1 − 3n²d/a_SRP) × 299/300
+= 3.268 m/s); one burn fewer than a 300-burn count is −0.33 % everywhere. σ_CSRP reaches the
+thesis's 0.5 % after ≈ 30 days at 10 km and 1 km and keeps falling to 0.15 % (the thesis's
+"best ≈ 0.5 %" is ≈ 3× higher); at 100 m it ends at 0.49 %. 9-state NEES averaged over each run:
+9.5 / 6.0 / 8.7 (9 dof).
 """
 from __future__ import annotations
 
