@@ -65,7 +65,10 @@ the stand-in's missing Earth gradient plus the solar tide (floor × (1 − 3n²d
 = 3.268 m/s); one burn fewer than a 300-burn count is −0.33 % everywhere. σ_CSRP reaches the
 thesis's 0.5 % after ≈ 30 days at 10 km and 1 km and keeps falling to 0.15 % (the thesis's
 "best ≈ 0.5 %" is ≈ 3× higher); at 100 m it ends at 0.49 %. 9-state NEES averaged over each run:
-9.5 / 6.0 / 8.7 (9 dof).
+9.5 / 6.0 / 8.7 (9 dof). Seeds 1 and 2: 10 km ΔV 3.2704 / 3.2756 m/s, range error RMS 794 /
+463 m (NEES 8.5 / 10.9); seed 1 at 1 km 3.2942 m/s, 19 m; at 100 m 3.3056 m/s, 3.5 m.
+``design="ekf"`` (no IKF reset) at 1 km, seed 0: ΔV 3.3024 m/s but range error 179 m against a
+1σ of 19 m, R off by 21 %, NEES 734: the EKF bias the IKF is there to remove.
 """
 from __future__ import annotations
 
