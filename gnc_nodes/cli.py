@@ -92,7 +92,8 @@ ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point",
             "descent-covariance": "gnc_nodes.analysis.covariance_maps",
             "stability-map": "gnc_nodes.analysis.stability_maps"}  # imported only when asked for
 REPRODUCTIONS = {"apophis-filters": "gnc_nodes.experiments.apophis_filters",
-                 "terminator-orbits": "gnc_nodes.experiments.terminator_orbits"}
+                 "terminator-orbits": "gnc_nodes.experiments.terminator_orbits",
+                 "tco-hover": "gnc_nodes.experiments.tco_hover"}
 
 
 def main(argv=None) -> int:
@@ -147,7 +148,8 @@ def main(argv=None) -> int:
     p_repro.add_argument("experiment", choices=sorted(REPRODUCTIONS),
                          help="apophis-filters: Vetrisano (2016) Table 12 filter Monte Carlo; "
                               "terminator-orbits: Takahashi (2022) Ch. 3 frozen terminator "
-                              "orbits (gnc reproduce <experiment> --help)")
+                              "orbits; tco-hover: Takahashi (2022) T1 hovering at 2006 RH120 "
+                              "with onboard navigation (gnc reproduce <experiment> --help)")
     p_bench = sub.add_parser("bench", help="benchmarks: gravity models and the full graph")
     p_bench.add_argument("--hours", type=float, default=24.0, help="simulated hours of the "
                          "Itokawa hovering graph benchmark")
