@@ -100,6 +100,14 @@ class FeatureCameraParams(_Strict):
     feature_count: Annotated[int, Field(ge=10)] = 1000
 
 
+class DvMeterParams(_Strict):
+    """Accelerometer ΔV and burn time per burn (Takahashi 2022 §5.1, Eq. 5.9; notes §2.2)."""
+    sigma_dv_m_s: NonNegative = 1.0e-4       # σ_ΔV,meas per axis (0.1 mm/s)
+    proportional: NonNegative = 0.0          # σ_p,meas, fraction of |ΔV| (0.01 in the TCO runs)
+    sigma_tau_s: NonNegative = 60.0          # σ_τ,meas of the burn time
+    join_gap_s: NonNegative = 0.1            # arcs closer than this are one burn
+
+
 class NavFilterParams(_Strict):
     # the estimators of gnc_nodes.flight.frame_navigation.FILTER_TYPES (a test keeps them equal)
     filter_type: Literal["ekf", "ukf", "ehf", "uhf"] = "ekf"
@@ -122,7 +130,7 @@ class NavFilterParams(_Strict):
 
 
 class GuidanceParams(_Strict):
-    mode: Literal["gdts_hover", "sliding_descent", "translation", "coast"] = "gdts_hover"
+    mode: Literal["gdts_hover", "sliding_descent", "translation", "coast", "tpbvp_hover"] = "gdts_hover"
     hover_point_m: Vec3                      # hover point, or the descent / translation / coast start
     deadband_half_width_m: Positive = 10.0
     thrust_to_gravity_ratio: Annotated[float, Field(ge=50, le=100)] = 80.0
@@ -132,6 +140,8 @@ class GuidanceParams(_Strict):
     leg_durations_s: list[Positive] = []     # one per way-point, multiples of frame_length_s
     phantom_iterations: Annotated[int, Field(ge=0, le=20)] = 1   # 1 = the thesis (Eq. 6.8)
     touchdown_target_m: Optional[Vec3] = None  # aim point for the touchdown miss (translation)
+    burn_interval_s: Positive = 21600.0      # tpbvp_hover: transfer time = time between burns
+    burn_duration_s: Positive = 60.0         # tpbvp_hover: finite burn flying each transfer ΔV
 
 
 class RecorderParams(_Strict):
@@ -143,6 +153,7 @@ class Nodes(_Strict):
     lidar: Optional[LidarParams] = None
     navcam: Optional[NavcamParams] = None
     feature_camera: Optional[FeatureCameraParams] = None
+    dv_meter: Optional[DvMeterParams] = None
     nav_filter: Optional[NavFilterParams] = None
     guidance: GuidanceParams
     recorder: RecorderParams = RecorderParams()
@@ -239,9 +250,10 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         if s.body.orbit not in HILL_ORBITS:
             problems.append(f"body.orbit: {s.body.orbit!r} is not a known heliocentric orbit; "
                             f"expected one of {', '.join(sorted(HILL_ORBITS))} (frame 'hill')")
-        if s.nodes.guidance.mode != "coast":
+        if s.nodes.guidance.mode not in ("coast", "tpbvp_hover"):
             problems.append(f"nodes.guidance.mode: '{s.nodes.guidance.mode}' flies in the "
-                            "body-fixed frame; body.frame 'hill' supports mode 'coast' only")
+                            "body-fixed frame; body.frame 'hill' supports modes 'coast' and "
+                            "'tpbvp_hover'")
         for sensor in ("lidar", "navcam"):
             if getattr(s.nodes, sensor) is not None:
                 problems.append(f"nodes.{sensor}: a body-fixed sensor; not available with "
@@ -252,6 +264,18 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
                             "expected [feature_camera]")
     elif s.body.orbit:
         problems.append("body.orbit: only for body.frame 'hill'")
+    if s.nodes.guidance.mode == "tpbvp_hover":
+        g_t = s.nodes.guidance
+        if not hill:
+            problems.append("nodes.guidance.mode: 'tpbvp_hover' needs body.frame 'hill'")
+        k = g_t.burn_interval_s / s.frame_length_s
+        if abs(k - round(k)) > 1e-6:
+            problems.append(f"nodes.guidance.burn_interval_s: {g_t.burn_interval_s} s is not a "
+                            f"multiple of frame_length_s ({s.frame_length_s} s): burns start "
+                            "on frame boundaries")
+        if g_t.burn_duration_s > s.frame_length_s:
+            problems.append(f"nodes.guidance.burn_duration_s: {g_t.burn_duration_s} s is longer "
+                            f"than a frame ({s.frame_length_s} s)")
     if s.nodes.truth_sim.disturbance_srp_fraction_sigma > 0 and not hill:
         problems.append("nodes.truth_sim.disturbance.srp_fraction_sigma: needs body.frame 'hill'")
     if s.nodes.feature_camera is not None and not hill:
@@ -313,7 +337,7 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     if body.shape.contains(r0[None, :])[0]:
         raise ScenarioError(s.name, ["nodes.guidance.hover_point_m: inside the body"])
     setup = None
-    if g.mode not in ("translation", "coast"):
+    if g.mode not in ("translation", "coast", "tpbvp_hover"):
         try:
             make_setup = iatns_descent_setup if g.mode == "sliding_descent" else hover_setup
             setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
@@ -330,8 +354,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     else:
         touchdown_target = g.touchdown_target_m
 
-    names = [n for n in ("truth_sim", "lidar", "navcam", "feature_camera", "nav_filter",
-                         "guidance", "recorder")
+    names = [n for n in ("truth_sim", "lidar", "navcam", "feature_camera", "dv_meter",
+                         "nav_filter", "guidance", "recorder")
              if getattr(s.nodes, n) is not None]
     fq = {n: (f"/{s.spacecraft}/{n}" if graph.NODE_SPECS[n].namespaced else f"/{n}")
           for n in names}
@@ -365,6 +389,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
         params["navcam"] = {**common, **s.nodes.navcam.model_dump()}
     if s.nodes.feature_camera is not None:
         params["feature_camera"] = {**common, **bp, **s.nodes.feature_camera.model_dump()}
+    if s.nodes.dv_meter is not None:
+        params["dv_meter"] = {**common, **s.nodes.dv_meter.model_dump()}
     nf = s.nodes.nav_filter
     sigma = np.array(nf.initial_sigma)
     rng = np.random.default_rng(node_seed(s.seed, "initial_estimate"))

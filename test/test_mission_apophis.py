@@ -79,3 +79,39 @@ def test_offline_replay_reproduces_the_recorded_estimates(apophis):
     result = offline_replay(inputs, config, body)
     assert np.array_equal(result.x, inputs.recorded.x)
     assert np.array_equal(result.P, inputs.recorded.P)
+
+
+# ----------------------------------------------------------------------------- TPBVP hovering
+@pytest.fixture(scope="module")
+def apophis_hover(tmp_path_factory):
+    return fly_scenario("apophis_hover", tmp_path_factory, wall_timeout_s=300)
+
+
+def test_tpbvp_hovering_through_the_graph(apophis_hover):
+    """scenarios/apophis_hover.yaml (2 days): guidance (tpbvp_hover) targets the hover point
+    every 6 h from the UHF estimate, after a first 6-h drift; truth flies the 60-s burns with
+    1 % / 5 mrad execution errors and the a_w / SRP disturbances. Asserted: 7 burns of 60 s at
+    6, 12, ..., 42 h; at every transfer's arrival (12 ... 48 h) the truth is within 30 m of
+    the hover point (navigation error ≈ 6 m RMS plus 6 h of disturbance drift; measured
+    6-21 m); the ΔV per day of the transfers after the first is within 25 % of the
+    continuous hovering cost |a(r_h)| × 1 day (Takahashi §2.4.3: a TPBVP burn every T costs
+    ≈ a·T; measured +8 %)."""
+    from gnc_nodes.models.hill import hill_dynamics_for_body
+    _, summary, run = apophis_hover
+    assert summary["run_ok"], summary["failures"]
+    np.testing.assert_allclose(run.thrust.burn_start, np.arange(6, 43, 6) * 3600.0, atol=1e-6)
+    np.testing.assert_allclose(run.thrust.burn_duration, 60.0)
+    tr = run.truth
+    r_h = np.array([493.2, -5112.3, -1358.1])
+    for hours in range(12, 49, 6):
+        k = int(np.argmin(np.abs(tr.t - hours * 3600.0)))
+        assert np.linalg.norm(tr.r[k] - r_h) < 30.0, (hours, tr.r[k] - r_h)
+    dyn = hill_dynamics_for_body("apophis", 1.801599, (191.0, 135.0, 95.0), 2 * np.pi / 108001.19,
+                                 2.18871e-7)
+    accel = np.mean([np.linalg.norm(dyn.acceleration(t, np.concatenate([r_h, np.zeros(3)])[None])[0])
+                     for t in np.linspace(0.0, 172800.0, 97)])
+    k12 = int(np.argmin(np.abs(tr.t - 12 * 3600.0)))
+    dv_per_day = (tr.delta_v[-1] - tr.delta_v[k12 - 1]) / ((48 - 12) * 3600.0) * 86400.0
+    assert dv_per_day == pytest.approx(accel * 86400.0, rel=0.25)
+    assert summary["delta_v"]["n_burns"] == 7
+    assert summary["hover"]["distance_from_hover_point_final_m"] < 30.0

@@ -338,14 +338,16 @@ def make_plots(run, out_dir, scenario_info: dict | None = None) -> list[Path]:
     """Write trajectory, estimation_error, altitude, delta_v and jacobi PNGs into ``out_dir``,
     and descent.png for a run that ended by touchdown.
 
-    Returns the written paths (the first five — trajectory and estimation_error only for a
-    Hill-frame run; panels without data say so).
+    Returns the written paths (the first five; a Hill-frame run has no altitude or Jacobi
+    plot, a coasting run no ΔV plot; panels without data say so).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     info = dict(scenario_info or {})
     # the Hill frame has no hovering altitude, dead-band or Jacobi integral; a coast no ΔV
-    skip = {"altitude.png", "jacobi.png", "delta_v.png"} if info.get("body_frame") == "hill" else set()
+    skip = {"altitude.png", "jacobi.png"} if info.get("body_frame") == "hill" else set()
+    if info.get("guidance_mode") == "coast":
+        skip.add("delta_v.png")
     paths = [fn(run, out / name, info) for name, fn in PLOTS.items() if name not in skip]
     if run.touchdown is not None:
         paths.append(plot_descent(run, out / "descent.png", info))

@@ -188,17 +188,24 @@ def _hover(run, info) -> dict:
         out["altitude_estimate_error_max_abs_m"] = float(np.nanmax(np.abs(e))) if np.isfinite(e).any() else None
         zvs = Counter(g.zvs_type.tolist()).most_common(1)
         out["zvs_type"] = zvs[0][0] if zvs else None
-    r0 = info.get("hover_point_m")
-    if r0 is not None and len(tr):
-        r0 = np.asarray(r0, float)
-        dist = np.linalg.norm(tr.r - r0, axis=1)
-        dense = np.linalg.norm(run.segment.r - r0, axis=1) if len(run.segment) else dist
-        out.update({"hover_point_m": r0,
-                    "distance_from_hover_point_mean_m": _wstats(dist, _time_weights(tr.t))["mean"],
-                    "distance_from_hover_point_max_m": float(max(dist.max(), dense.max())),
-                    "distance_from_hover_point_final_m": float(dist[-1]),
-                    "distance_source": "segment_knots" if len(run.segment) else "frame_states"})
+    out.update(_hover_point_distance(run, info))
     return out
+
+
+def _hover_point_distance(run, info) -> dict:
+    """Truth distance from ``hover_point_m`` [m]: time mean, max (over the segment knots when
+    recorded) and final; empty without a hover point or truth."""
+    tr, r0 = run.truth, info.get("hover_point_m")
+    if r0 is None or not len(tr):
+        return {}
+    r0 = np.asarray(r0, float)
+    dist = np.linalg.norm(tr.r - r0, axis=1)
+    dense = np.linalg.norm(run.segment.r - r0, axis=1) if len(run.segment) else dist
+    return {"hover_point_m": r0,
+            "distance_from_hover_point_mean_m": _wstats(dist, _time_weights(tr.t))["mean"],
+            "distance_from_hover_point_max_m": float(max(dist.max(), dense.max())),
+            "distance_from_hover_point_final_m": float(dist[-1]),
+            "distance_source": "segment_knots" if len(run.segment) else "frame_states"}
 
 
 def delta_v_summary(run, info) -> dict:
@@ -400,7 +407,9 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
     hill = info.get("body_frame") == "hill"   # no altitude dead-band and no Jacobi integral
     sections = {
         "timing": _timing(run, info),
-        "hover": {} if hill else _hover(run, info),
+        # Hill frame: no altitude dead-band; a TPBVP hover still has its hover point
+        "hover": ((_hover_point_distance(run, info) if info.get("guidance_mode") == "tpbvp_hover"
+                   else {}) if hill else _hover(run, info)),
         "delta_v": delta_v_summary(run, info),
         "jacobi": {} if hill else _jacobi(run),
         "estimation": _estimation(run, info),

@@ -6,7 +6,10 @@ fixed-duration burns at the predicted crossing (Eq. 5.45); ``sliding_descent`` �
 (§6.6), burns reversing the margin rate at the moving boundary; ``translation`` — chained
 constant-thrust legs to way-points, each solved with the phantom-target correction from the
 latest estimate at its start (§6.3, §7.3), then coasting (free drop); ``coast`` — no thrust
-at all (free drift, e.g. the Vetrisano 2016 Apophis navigation benchmark in the Hill frame).
+at all (free drift, e.g. the Vetrisano 2016 Apophis navigation benchmark in the Hill frame);
+``tpbvp_hover`` — Hill frame: every ``burn_interval_s`` a two-point boundary-value transfer
+back to the hover point one interval later, from the latest estimate (Takahashi 2022 §2.4.3),
+flown as a finite burn of ``burn_duration_s``.
 After the estimate of frame k it publishes the thrust command for frame k+1. See docs/nodes.md.
 """
 from __future__ import annotations
@@ -15,12 +18,14 @@ import numpy as np
 
 from gnc_msgs.msg import GuidanceStatus, NavEstimate, ThrustBurn, ThrustCommand
 from gnc_nodes.flight.hover_guidance import HoverGuidance, iatns_descent_setup
+from gnc_nodes.flight.tpbvp_hover import TransferHoverGuidance
 from gnc_nodes.flight.translation import WaypointGuidance
 from gnc_nodes.models.thrust import ThrustSchedule
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector
 
-MODES = ("gdts_hover", "sliding_descent", "translation", "coast")
+MODES = ("gdts_hover", "sliding_descent", "translation", "coast", "tpbvp_hover")
+HILL_MODES = ("coast", "tpbvp_hover")
 
 
 class Guidance(LockstepNode):
@@ -38,6 +43,8 @@ class Guidance(LockstepNode):
         self.declare_parameter("waypoints_m", [0.0])          # translation: x1,y1,z1,x2,...
         self.declare_parameter("leg_durations_s", [0.0])
         self.declare_parameter("phantom_iterations", 1)
+        self.declare_parameter("burn_interval_s", 21600.0)     # tpbvp_hover
+        self.declare_parameter("burn_duration_s", 60.0)
         r0 = declare_vector(self, "hover_point_m", [0.0, 0.0, 500.0])
         self.mode = self.get_parameter("mode").value
         if self.mode not in MODES:
@@ -48,12 +55,18 @@ class Guidance(LockstepNode):
         gamma = self.get_parameter("deadband_half_width_m").value
         k_thrust = self.get_parameter("thrust_to_gravity_ratio").value
         t0 = self.get_parameter("start_time_s").value
-        self.law = self.waypoints = None
-        if self.mode != "coast" and body.frame != "body_fixed":
-            raise ValueError(f"guidance mode {self.mode!r} flies in the body-fixed frame; "
-                             f"body.frame is {body.frame!r} (only mode 'coast' supports it)")
+        self.law = self.waypoints = self.transfers = None
+        if (self.mode in HILL_MODES) != (body.frame == "hill") and self.mode != "coast":
+            raise ValueError(f"guidance mode {self.mode!r} does not fly in the "
+                             f"{body.frame!r} frame (Hill frame modes: {', '.join(HILL_MODES)})")
         if self.mode == "coast":
             pass
+        elif self.mode == "tpbvp_hover":
+            # the first transfer one interval after the start: the filter converges meanwhile
+            interval = self.get_parameter("burn_interval_s").value
+            self.transfers = TransferHoverGuidance(
+                body.hill_dynamics, r0, interval, self.get_parameter("burn_duration_s").value,
+                t_ref_s=t0 + interval)
         elif self.mode == "translation":
             wps = np.asarray(self.get_parameter("waypoints_m").value, float)
             if wps.size == 0 or wps.size % 3:
@@ -87,6 +100,11 @@ class Guidance(LockstepNode):
         nan = float("nan")
         if self.mode == "coast":
             open_loop, burns = np.zeros(3), []
+            status = dict(zvs_type="", altitude_estimate=nan, altitude_target=nan,
+                          deadband_half_width=nan, predicted_crossing_s=nan)
+        elif self.transfers is not None:
+            open_loop, burns = np.zeros(3), self.transfers.plan_frame(t_start, t_end, x)
+            self.delta_v_total += ThrustSchedule(open_loop, burns).delta_v(t_start, t_end)
             status = dict(zvs_type="", altitude_estimate=nan, altitude_target=nan,
                           deadband_half_width=nan, predicted_crossing_s=nan)
         elif self.waypoints is not None:
