@@ -73,6 +73,8 @@ thesis's 0.5 % after ≈ 30 days at 10 km and 1 km and keeps falling to 0.15 % (
 from __future__ import annotations
 
 import argparse
+import multiprocessing
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -208,7 +210,7 @@ class HoverResult:
         tail_err = self.tail(self.range_error_m)
         return {
             "distance_m": self.config.distance_m, "days": self.config.days,
-            "n_burns": self.n_burns, "total_dv_m_s": self.total_dv_m_s,
+            "seed": self.config.seed, "n_burns": self.n_burns, "total_dv_m_s": self.total_dv_m_s,
             "srp_floor_m_s": srp_floor_dv_m_s(self.config.days * DAY_S),
             "range_error_final_m": float(self.range_error_m[-1]),
             "range_error_rms_m": float(np.sqrt(np.mean(tail_err**2))),
@@ -409,18 +411,40 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the first run")
     parser.add_argument("--design", choices=("smoother", "ekf"), default="smoother",
                         help="burn design from the iterated smoother (thesis IKF) or the EKF")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="cases run in parallel processes (default: all cores)")
     args = parser.parse_args(argv)
     if args.days < 2:
         parser.error("--days must be >= 2 (one burn per day, the first at day 1)")
+    configs = [HoverConfig(distance_m=d, days=args.days, seed=args.seed + k, design=args.design)
+               for d in args.distance for k in range(args.runs)]
+    jobs = min(len(configs), (os.cpu_count() or 1) if args.jobs is None else max(1, args.jobs))
+    print(f"{len(configs)} case(s) of {args.days} days on {jobs} process(es); each prints "
+          "when it ends", flush=True)
     summaries = []
-    for d in args.distance:
-        for k in range(args.runs):
-            res = run_hover(HoverConfig(distance_m=d, days=args.days, seed=args.seed + k,
-                                        design=args.design))
-            summaries.append(res.summary())
-            s = summaries[-1]
-            print(f"d_hov {d:.0f} m run {k}: total dV {s['total_dv_m_s']:.4f} m/s, "
-                  f"{s['n_burns']} burns, final range error {s['range_error_final_m']:.2f} m, "
-                  f"wall {s['wall_s']:.0f} s", flush=True)
+    with multiprocessing.get_context("fork").Pool(jobs) if jobs > 1 else _Serial() as pool:
+        for s in pool.imap(_run_summary, configs):
+            summaries.append(s)
+            print(f"d_hov {s['distance_m']:.0f} m seed {s['seed']}: total dV "
+                  f"{s['total_dv_m_s']:.4f} m/s, {s['n_burns']} burns, final range error "
+                  f"{s['range_error_final_m']:.2f} m, wall {s['wall_s']:.0f} s", flush=True)
     print(format_results(summaries))
     return 0
+
+
+def _run_summary(config):
+    return run_hover(config).summary()
+
+
+class _Serial:
+    """In-process stand-in for a one-worker Pool (no fork for a single case)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    @staticmethod
+    def imap(fn, items):
+        return map(fn, items)
