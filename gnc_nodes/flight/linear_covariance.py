@@ -49,6 +49,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from gnc_nodes.flight.linear_propagation import expm_small
+from gnc_nodes.models.harmonics import (differentiate_coefficients, normalization_factor,
+                                       solid_harmonics)
 
 __all__ = [
     "UncertaintySet", "TABLE_6_1", "HarmonicBasis", "Sensitivities", "LinearCovariance",
@@ -96,102 +98,68 @@ PARAMETER_GROUPS = ("initial_state", "thrust", "omega", "mass", "harmonics")
 
 
 # ----------------------------------------------------------------------------- harmonics
-# Regular solid harmonics r^n P_nm(sin φ) {cos, sin} mλ (unnormalised, no Condon-Shortley
-# phase) as polynomials {(i, j, k): coefficient of x^i y^j z^k}.
-_SOLID = {
-    "C10": {(0, 0, 1): 1.0}, "C11": {(1, 0, 0): 1.0}, "S11": {(0, 1, 0): 1.0},
-    "C20": {(2, 0, 0): -0.5, (0, 2, 0): -0.5, (0, 0, 2): 1.0},
-    "C21": {(1, 0, 1): 3.0}, "S21": {(0, 1, 1): 3.0},
-    "C22": {(2, 0, 0): 3.0, (0, 2, 0): -3.0}, "S22": {(1, 1, 0): 6.0},
-    "C30": {(0, 0, 3): 1.0, (2, 0, 1): -1.5, (0, 2, 1): -1.5},
-    "C31": {(1, 0, 2): 6.0, (3, 0, 0): -1.5, (1, 2, 0): -1.5},
-    "S31": {(0, 1, 2): 6.0, (2, 1, 0): -1.5, (0, 3, 0): -1.5},
-    "C32": {(2, 0, 1): 15.0, (0, 2, 1): -15.0}, "S32": {(1, 1, 1): 30.0},
-    "C33": {(3, 0, 0): 15.0, (1, 2, 0): -45.0}, "S33": {(2, 1, 0): 45.0, (0, 3, 0): -15.0},
-}
-_MONOMIALS = [(i, j, k) for i in range(4) for j in range(4) for k in range(4) if i + j + k <= 3]
-_MONO_INDEX = {m: q for q, m in enumerate(_MONOMIALS)}
-
-
-def _poly_row(poly):
-    row = np.zeros(len(_MONOMIALS))
-    for mono, c in poly.items():
-        row[_MONO_INDEX[mono]] += c
-    return row
-
-
-def _poly_diff(poly, axis):
-    out = {}
-    for mono, c in poly.items():
-        p = mono[axis]
-        if p:
-            m = list(mono)
-            m[axis] -= 1
-            out[tuple(m)] = out.get(tuple(m), 0.0) + c * p
-    return out
-
-
 class HarmonicBasis:
     """Gradients (and Hessians) of the exterior harmonic terms Y_nm, degree 1..max_degree.
 
     gm [m³/s²], radius_m = R_ref [m]; normalized: fully normalised coefficients
     (N_nm = sqrt((2 − δ_m0)(2n + 1)(n − m)!/(n + m)!)) or unnormalised. ``names`` e.g.
-    ["C10", "C11", "S11", "C20", ...]; ``degrees`` (k,).
+    ["C10", "C11", "S11", "C20", ...]; ``degrees`` (k,). Y_nm = (GM/R) V̄_nm (or W̄_nm for
+    S), the solid harmonics of :mod:`gnc_nodes.models.harmonics` (divided by N_nm when
+    unnormalised): each basis gradient is the single-coefficient field's, evaluated with that
+    module's recursion and coefficient derivatives (one home for the harmonic series).
     """
 
     def __init__(self, gm, radius_m, max_degree=3, normalized=True):
-        if not 0 <= max_degree <= 3:
-            raise ValueError("harmonic degree 0..3 supported")
+        if not 0 <= max_degree:
+            raise ValueError("harmonic degree must be >= 0")
         self.gm, self.radius_m = float(gm), float(radius_m)
-        self.names = [n for n in _SOLID if int(n[1]) <= max_degree]
-        self.degrees = np.array([int(n[1]) for n in self.names])
-        orders = np.array([int(n[2]) for n in self.names])
-        norm = np.array([math.sqrt((2 - (m == 0)) * (2 * n + 1) * math.factorial(n - m)
-                                   / math.factorial(n + m)) if normalized else 1.0
-                         for n, m in zip(self.degrees, orders)])
-        self._scale = self.gm * self.radius_m ** self.degrees * norm       # GM R^n N_nm
-        polys = [_SOLID[n] for n in self.names]
-        self._s = np.array([_poly_row(p) for p in polys]).reshape(-1, len(_MONOMIALS))
-        self._ds = np.array([[_poly_row(_poly_diff(p, a)) for a in range(3)] for p in polys]) \
-            .reshape(-1, 3, len(_MONOMIALS))
-        self._dds = np.array([[[_poly_row(_poly_diff(_poly_diff(p, a), b)) for b in range(3)]
-                               for a in range(3)] for p in polys]).reshape(-1, 3, 3, len(_MONOMIALS))
-        self._pw = np.array(_MONOMIALS).T.copy()             # (3, 20) exponents
+        self.max_degree = int(max_degree)
+        terms = [(kind, n, m) for n in range(1, self.max_degree + 1) for m in range(n + 1)
+                 for kind in ("C", "S") if not (kind == "S" and m == 0)]
+        self.names = [f"{kind}{n}{m}" for kind, n, m in terms]
+        self.degrees = np.array([n for _, n, _ in terms], dtype=int)
+        size = self.max_degree + 1
+        self._unit = []                      # (is_sine, n, m, factor) of each basis term
+        grad_c = np.zeros((len(terms), 3, size + 1, size + 1))
+        grad_s = np.zeros_like(grad_c)
+        hess_c = np.zeros((len(terms), 3, 3, size + 2, size + 2))
+        hess_s = np.zeros_like(hess_c)
+        for k, (kind, n, m) in enumerate(terms):
+            factor = 1.0 if normalized else 1.0 / normalization_factor(n, m)
+            self._unit.append((kind == "S", n, m, factor))
+            c, sn = np.zeros((size, size)), np.zeros((size, size))
+            (sn if kind == "S" else c)[n, m] = factor
+            for i in range(3):
+                gc, gs = differentiate_coefficients(c, sn, i)
+                grad_c[k, i], grad_s[k, i] = gc, gs
+                for j in range(3):
+                    hess_c[k, i, j], hess_s[k, i, j] = differentiate_coefficients(gc, gs, j)
+        k = len(terms)
+        # one matrix-vector product per call: rows (term, axis), columns the stacked V̄, W̄
+        self._grad = np.concatenate([grad_c.reshape(k * 3, -1), grad_s.reshape(k * 3, -1)], axis=1)
+        self._hess = np.concatenate([hess_c.reshape(k * 9, -1), hess_s.reshape(k * 9, -1)], axis=1)
 
     def __len__(self):
         return len(self.names)
 
-    def _monomials(self, r):
-        x, y, z = (float(c) for c in r)
-        i, j, k = self._pw
-        return np.array([1.0, x, x * x, x * x * x])[i] * np.array([1.0, y, y * y, y * y * y])[j] \
-            * np.array([1.0, z, z * z, z * z * z])[k]
-
     def potential(self, r):
         """Y (k,) [m²/s²] at one point r (3,)."""
-        r = np.asarray(r, float)
-        rn2 = float(r @ r)
-        return self._scale * (self._s @ self._monomials(r)) * rn2 ** (-(self.degrees + 0.5))
+        v, w = solid_harmonics(np.asarray(r, float)[None, :], self.max_degree, self.radius_m)
+        return (self.gm / self.radius_m) * np.array(
+            [(w if sine else v)[0, n, m] * f for sine, n, m, f in self._unit])
 
     def gradients(self, r, hessians=False):
         """∇Y (k, 3) [m/s²] at r (3,), and ∂²Y/∂r² (k, 3, 3) [1/s²] if ``hessians``."""
-        r = np.asarray(r, float)
-        mono = self._monomials(r)
-        s = self._s @ mono                                   # (k,)
-        ds = self._ds @ mono                                 # (k, 3)
-        rn2 = float(r @ r)
-        p = 2 * self.degrees + 1                             # Y = scale S r^{-p}
-        rho = rn2 ** (-p / 2.0)
-        drho = (-p * rn2 ** (-(p + 2) / 2.0))[:, None] * r[None, :]   # ∇ r^{-p}
-        grad = self._scale[:, None] * (ds * rho[:, None] + s[:, None] * drho)
+        top = self.max_degree + (2 if hessians else 1)
+        v, w = solid_harmonics(np.asarray(r, float)[None, :], top, self.radius_m)
+        big_r, k = self.radius_m, len(self.names)
+        d1 = self.max_degree + 2
+        vw1 = np.concatenate([v[0, :d1, :d1].ravel(), w[0, :d1, :d1].ravel()])
+        grad = (self.gm / big_r**2) * (self._grad @ vw1).reshape(k, 3)
         if not hessians:
             return grad
-        dds = self._dds @ mono                               # (k, 3, 3)
-        ddrho = (-p * rn2 ** (-(p + 2) / 2.0))[:, None, None] * np.eye(3) \
-            + (p * (p + 2) * rn2 ** (-(p + 4) / 2.0))[:, None, None] * np.outer(r, r)
-        hess = (dds * rho[:, None, None] + ds[:, :, None] * drho[:, None, :]
-                + drho[:, :, None] * ds[:, None, :] + s[:, None, None] * ddrho)
-        return grad, self._scale[:, None, None] * hess
+        vw2 = np.concatenate([v[0].ravel(), w[0].ravel()])
+        return grad, (self.gm / big_r**3) * (self._hess @ vw2).reshape(k, 3, 3)
 
 
 # ----------------------------------------------------------------------------- thrust angles

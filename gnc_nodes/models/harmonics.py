@@ -42,6 +42,7 @@ frame (:func:`spin_about_hill_z`, or the pole/orbit rotation of
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -62,6 +63,23 @@ def normalization_factor(n, m):
                      * math.exp(math.lgamma(n - m + 1) - math.lgamma(n + m + 1)))
 
 
+@functools.lru_cache(maxsize=32)
+def _recursion_coefficients(degree):
+    """(a_nm, b_nm, f_m) of :func:`_column_recursion` up to ``degree`` (b = 0 where n < m + 2)."""
+    a = np.zeros((degree + 1, degree + 1))
+    b = np.zeros((degree + 1, degree + 1))
+    f = np.zeros(degree + 1)
+    for m in range(degree + 1):
+        if m > 0:
+            f[m] = math.sqrt(3.0) if m == 1 else math.sqrt((2 * m + 1) / (2.0 * m))
+        for n in range(m + 1, degree + 1):
+            a[n, m] = math.sqrt((2 * n - 1) * (2 * n + 1) / ((n - m) * (n + m)))
+            if n >= m + 2:
+                b[n, m] = math.sqrt((2 * n + 1) * (n + m - 1) * (n - m - 1)
+                                    / ((2 * n - 3) * (n + m) * (n - m)))
+    return a, b, f
+
+
 def _column_recursion(x0, y0, z0, rho, v00, degree):
     """Normalised Cunningham recursion; x0, y0, z0, rho, v00 (k,) -> V̄, W̄ (k, N+1, N+1).
 
@@ -73,24 +91,23 @@ def _column_recursion(x0, y0, z0, rho, v00, degree):
     column recursion of fully normalised functions.
     """
     k = len(x0)
+    a_nm, b_nm, f_m = _recursion_coefficients(degree)
     v = np.zeros((k, degree + 1, degree + 1))
     w = np.zeros((k, degree + 1, degree + 1))
     v[:, 0, 0] = v00
-    for m in range(degree + 1):
-        if m > 0:
-            f = math.sqrt(3.0) if m == 1 else math.sqrt((2 * m + 1) / (2.0 * m))
-            vp, wp = v[:, m - 1, m - 1], w[:, m - 1, m - 1]
-            v[:, m, m] = f * (x0 * vp - y0 * wp)
-            w[:, m, m] = f * (x0 * wp + y0 * vp)
-        for n in range(m + 1, degree + 1):
-            a = math.sqrt((2 * n - 1) * (2 * n + 1) / ((n - m) * (n + m)))
-            v[:, n, m] = a * z0 * v[:, n - 1, m]
-            w[:, n, m] = a * z0 * w[:, n - 1, m]
-            if n >= m + 2:
-                b = math.sqrt((2 * n + 1) * (n + m - 1) * (n - m - 1)
-                              / ((2 * n - 3) * (n + m) * (n - m)))
-                v[:, n, m] -= b * rho * v[:, n - 2, m]
-                w[:, n, m] -= b * rho * w[:, n - 2, m]
+    z0c, rhoc = z0[:, None], rho[:, None]
+    # row by row: row n needs rows n−1 and n−2 only, so each row is a few array operations
+    # over all its orders m < n at once, plus the sectoral term (same arithmetic as the column
+    # form, ~5× fewer numpy calls for one point)
+    for n in range(1, degree + 1):
+        if n >= 2:
+            v[:, n, :n] = a_nm[n, :n] * z0c * v[:, n - 1, :n] - b_nm[n, :n] * rhoc * v[:, n - 2, :n]
+            w[:, n, :n] = a_nm[n, :n] * z0c * w[:, n - 1, :n] - b_nm[n, :n] * rhoc * w[:, n - 2, :n]
+        else:
+            v[:, 1, 0] = a_nm[1, 0] * z0 * v[:, 0, 0]
+        vp, wp = v[:, n - 1, n - 1], w[:, n - 1, n - 1]
+        v[:, n, n] = f_m[n] * (x0 * vp - y0 * wp)
+        w[:, n, n] = f_m[n] * (x0 * wp + y0 * vp)
     return v, w
 
 
