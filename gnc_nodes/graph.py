@@ -36,6 +36,7 @@ _TRUTH_PUBS = {
     "/{sc}/truth/state": "gnc_msgs/msg/SpacecraftState",
     "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment",
     "/{sc}/truth/touchdown": "gnc_msgs/msg/Touchdown",
+    "/{sc}/truth/executed_thrust": "gnc_msgs/msg/ThrustCommand",   # what the actuators did
 }
 
 NODE_SPECS: dict[str, NodeSpec] = {
@@ -77,6 +78,16 @@ NODE_SPECS: dict[str, NodeSpec] = {
                     "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment"},
         description="Hill-frame camera + LIDAR: angles to the centroid of the visible surface "
                     "features and the range to the surface along that line (Vetrisano 2016).",
+    ),
+    "dv_meter": NodeSpec(
+        executable="dv_meter",
+        namespaced=True,
+        publishes={"/{sc}/dv_meter/measurements": "gnc_msgs/msg/DeltaVMeasurementArray",
+                   ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
+        subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
+                    "/{sc}/truth/executed_thrust": "gnc_msgs/msg/ThrustCommand"},
+        description="Accelerometer-measured ΔV and burn time of each executed burn "
+                    "(Takahashi 2022 §5.1).",
     ),
     "nav_filter": NodeSpec(
         executable="nav_filter",

@@ -342,6 +342,26 @@ class NavcamData:
 
 
 @dataclass
+class DvMeterData:
+    """/<sc>/dv_meter/measurements: one row per measured burn, in time order of burn start."""
+    start: np.ndarray = field(default_factory=_f)                   # [s] burn start (truth)
+    duration: np.ndarray = field(default_factory=_f)                # [s] burn duration (truth)
+    tau: np.ndarray = field(default_factory=_f)                     # [s] measured burn time
+    true_tau: np.ndarray = field(default_factory=_f)                # [s] true mid time
+    dv: np.ndarray = field(default_factory=lambda: _f(0, 3))        # [m/s] measured ΔV, flight frame
+    true_dv: np.ndarray = field(default_factory=lambda: _f(0, 3))   # [m/s] executed ΔV
+    dv_sigma: np.ndarray = field(default_factory=_f)                # [m/s] 1-sigma per axis
+    tau_sigma: np.ndarray = field(default_factory=_f)               # [s] 1-sigma
+    arcs: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    valid: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    frame: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))  # frame reported in
+    sensor: str = ""
+
+    def __len__(self):
+        return len(self.start)
+
+
+@dataclass
 class GuidanceData:
     """/<sc>/guidance/status: one status per planned frame."""
     t: np.ndarray = field(default_factory=_f)                       # [s] header stamp
@@ -438,6 +458,8 @@ class RunData:
     truncated: bool = False             # True if recovered from a truncated MCAP
     metadata: Optional[dict] = None     # metadata.yaml of the run directory, if any
     touchdown: Optional[TouchdownData] = None   # set if the run ended by touchdown
+    dv_meter: DvMeterData = field(default_factory=DvMeterData)      # empty without a dv_meter
+    executed_thrust: ThrustData = field(default_factory=ThrustData)  # /<sc>/truth/executed_thrust
 
     @property
     def t_span(self) -> tuple[float, float]:
@@ -570,6 +592,20 @@ def _navcam(msgs) -> NavcamData:
                       true_direction=a[:, 6:9], frame=a[:, 9].astype(np.int64), sensor=msgs[0].sensor)
 
 
+def _dv_meter(msgs) -> DvMeterData:
+    rows = [(d.start_time_s, d.duration_s, d.burn_time_s, d.true_burn_time_s, *_v3(d.delta_v),
+             *_v3(d.true_delta_v), d.delta_v_sigma, d.burn_time_sigma, d.arcs, float(d.valid),
+             m.frame) for m in msgs for d in m.measurements]
+    if not rows:
+        return DvMeterData(sensor=msgs[0].sensor if msgs else "")
+    a = _cols(rows, 15)
+    a = a[_order(a[:, 0])]
+    return DvMeterData(start=a[:, 0], duration=a[:, 1], tau=a[:, 2], true_tau=a[:, 3],
+                       dv=a[:, 4:7], true_dv=a[:, 7:10], dv_sigma=a[:, 10], tau_sigma=a[:, 11],
+                       arcs=a[:, 12].astype(np.int64), valid=a[:, 13] > 0.5,
+                       frame=a[:, 14].astype(np.int64), sensor=msgs[0].sensor)
+
+
 def _guidance(msgs) -> GuidanceData:
     if not msgs:
         return GuidanceData()
@@ -648,6 +684,7 @@ def run_topics(spacecraft: str) -> dict[str, str]:
         "touchdown": f"{ns}/truth/touchdown",
         "lidar": f"{ns}/lidar/ranges", "navcam": f"{ns}/navcam/observations",
         "feature_camera": f"{ns}/feature_camera/measurements",
+        "dv_meter": f"{ns}/dv_meter/measurements", "executed_thrust": f"{ns}/truth/executed_thrust",
         "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
         "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",
     }
@@ -726,4 +763,5 @@ def read_run(path, spacecraft: Optional[str] = None) -> RunData:
         guidance=_guidance(get("guidance")), thrust=_thrust(get("thrust")), body=_body(get("body")),
         ticks=_ticks(get("ticks")), clock_t=clock, counts=dec.counts, ack_counts=ack_counts,
         ack_last_frame=ack_frames, truncated=dec.truncated, metadata=_load_metadata(bag),
-        touchdown=_touchdown(get("touchdown")))
+        touchdown=_touchdown(get("touchdown")), dv_meter=_dv_meter(get("dv_meter")),
+        executed_thrust=_thrust(get("executed_thrust")))

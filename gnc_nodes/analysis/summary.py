@@ -332,6 +332,9 @@ def _measurements(run) -> dict:
         "per_sensor": counts,
         "lidar_samples": int(len(run.lidar)), "lidar_valid": int(run.lidar.valid.sum()),
         "navcam_samples": int(len(run.navcam)), "navcam_valid": int(run.navcam.valid.sum()),
+        **({"dv_meter_measurements": int(len(run.dv_meter)),
+            "dv_meter_valid": int(run.dv_meter.valid.sum())}
+           if len(getattr(run, "dv_meter", ())) else {}),
     }
 
 

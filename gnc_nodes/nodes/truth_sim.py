@@ -5,8 +5,9 @@ Integrates the body-fixed two-body equations of motion of a uniformly rotating s
 asteroid's Hill frame on its heliocentric orbit (solar tide, SRP, C20/C22 on the spinning
 body; gnc_nodes.models.hill) — frame by frame with the thrust that guidance commanded for the
 frame (executed with errors), and publishes per frame: the Tick, the trajectory segment
-(knots for Hermite interpolation, which the sensors sample), the spacecraft state at the
-frame end (with Jacobi constant and ΔV), the body state and /clock. A frame that enters the
+(knots for Hermite interpolation, which the sensors sample), the thrust actually executed
+(the ΔV meter's truth), the spacecraft state at the frame end (with Jacobi constant and ΔV),
+the body state and /clock. A frame that enters the
 shape is cut at the touchdown (refined to 0.1 mm), the Touchdown record is published and the
 run ends; so does an escape beyond ``escape_radius_m``. See docs/nodes.md.
 """
@@ -17,8 +18,8 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
-from gnc_msgs.msg import (BodyState, SpacecraftState, ThrustCommand, Tick, Touchdown,
-                          TrajectorySegment)
+from gnc_msgs.msg import (BodyState, SpacecraftState, ThrustBurn, ThrustCommand, Tick,
+                          Touchdown, TrajectorySegment)
 from gnc_nodes import graph
 from gnc_nodes.models.body import radial_altitude
 from gnc_nodes.models.hill import AU_M, ControlledHillDynamics
@@ -75,6 +76,7 @@ class TruthSim(ClockMaster):
         self.pub_state = self.counted_publisher(SpacecraftState, f"/{sc}/truth/state")
         self.pub_segment = self.counted_publisher(TrajectorySegment, f"/{sc}/truth/segment")
         self.pub_touchdown = self.counted_publisher(Touchdown, f"/{sc}/truth/touchdown")
+        self.pub_executed = self.counted_publisher(ThrustCommand, f"/{sc}/truth/executed_thrust")
         self.commands: dict[int, ThrustCommand] = {}
         self.create_subscription(ThrustCommand, f"/{sc}/guidance/thrust_command",
                                  lambda m: self.commands.__setitem__(m.frame, m), LOCKSTEP_QOS)
@@ -119,6 +121,7 @@ class TruthSim(ClockMaster):
         seg.velocity = to_float_array(kv)
         seg.acceleration = to_float_array(ka)
         self.pub_segment.publish(seg)
+        self._publish_executed(frame, t_start, t_end)
 
         r, v = y_end[:3], y_end[3:]
         thrust = self.executed.acc_at(t_end)
@@ -159,6 +162,25 @@ class TruthSim(ClockMaster):
         tick = Tick()
         tick.frame, tick.t_start_s, tick.t_end_s, tick.final = frame, t_start, t_end, final
         self.pub_tick.publish(tick)
+
+    def _publish_executed(self, frame: int, t_start: float, t_end: float) -> None:
+        """The frame's executed thrust as a ThrustCommand: open loop and the burns as executed,
+        clipped to the frame (and to a touchdown). A burn crossing the frame end appears here
+        and, from the frame start, in the next frame: the ΔV meter joins the two."""
+        msg = ThrustCommand()
+        stamp_from_seconds(msg.header.stamp, t_start)
+        msg.header.frame_id = self.frame_id
+        msg.frame, msg.t_start_s, msg.t_end_s = frame, float(t_start), float(t_end)
+        ol = msg.open_loop_acceleration
+        ol.x, ol.y, ol.z = (float(c) for c in self.executed.open_loop_acc)
+        burns = []
+        for b in self.executed.burns:
+            if b.start_s < t_end:
+                m = ThrustBurn(start_time_s=b.start_s, duration_s=min(b.end_s, t_end) - b.start_s)
+                m.acceleration.x, m.acceleration.y, m.acceleration.z = (float(c) for c in b.acc)
+                burns.append(m)
+        msg.burns = burns
+        self.pub_executed.publish(msg)
 
     def _cut_at_touchdown(self, knots):
         """Knots up to the first contact with the shape (setting self.impact and
