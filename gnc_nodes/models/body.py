@@ -42,6 +42,12 @@ class SmallBody:
     def gm(self) -> float:
         return float(self.gravity.mu)
 
+    @property
+    def mean_radius_m(self) -> float:
+        """Volume-equivalent radius (3V / 4π)^(1/3) of the shape [m] (the sphere's radius for
+        a point mass given radius_m): the centroid camera's and SH field's body radius."""
+        return _mean_radius(self.shape)
+
     def body_from_frame(self, t: float) -> np.ndarray:
         """R (3, 3) with r_body = R r_frame at time t [s] (identity in the body-fixed frame)."""
         if self.frame == "body_fixed":
@@ -86,13 +92,21 @@ def _rotate_about_z(t, r, v, spin_rate, inverse):
 def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.5),
               shape_file: str = "", density_kg_m3: float = 1900.0, spin_period_s: float = 43675.2,
               gm_m3_s2: float = 0.0, radius_m: float = 0.0, frame: str = "body_fixed",
-              orbit: str = "", srp_accel_1au_m_s2: float = 0.0) -> SmallBody:
+              orbit: str = "", srp_accel_1au_m_s2: float = 0.0,
+              harmonic_degree: int = 4) -> SmallBody:
     """Build the body; raises ValueError / FileNotFoundError with a specific message.
 
     frame "hill" also builds ``hill_dynamics`` for the heliocentric ``orbit`` (a name in
     :data:`gnc_nodes.models.hill.HILL_ORBITS`): point mass μ, C20/C22 of the ellipsoid
     semi-axes on the body spinning about Hill +z, solar tide and, if srp_accel_1au_m_s2 > 0
     [m/s²], SRP along +x̂ scaled by (1 AU / r)².
+
+    frame "hill" with model "polyhedron" (Takahashi 2022 §6.2.1, Bennu): gravity is instead the
+    spherical-harmonic field of degree ``harmonic_degree`` (≥ 1; 4 by default, the thesis's
+    truth is 5×5) of the constant-density shape, reference radius the volume-equivalent mean
+    radius, μ = gm_m3_s2 if > 0 (else G ρ V), on the body spinning about Hill +z
+    (:func:`gnc_nodes.models.hill.hill_dynamics_for_body`); ``gravity`` is that field too.
+    Ellipsoid and point-mass bodies keep point mass + C20/C22 of the semi-axes.
     """
     if model not in BODY_MODELS:
         raise ValueError(f"unknown body model {model!r}; expected one of {', '.join(BODY_MODELS)}")
@@ -107,6 +121,13 @@ def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.
             raise FileNotFoundError(f"body shape file not found: {shape_file!r}")
         shape = Polyhedron.from_obj(str(path)).principal_frame()[0]
         gravity = PolyhedronGravity(shape, density_kg_m3)
+        if frame == "hill":
+            from gnc_nodes.models.harmonics import SphericalHarmonicGravity
+            if int(harmonic_degree) < 1:
+                raise ValueError(f"harmonic_degree must be >= 1, got {harmonic_degree!r}")
+            mu = gm_m3_s2 if gm_m3_s2 > 0 else float(gravity.mu)
+            gravity = SphericalHarmonicGravity.from_polyhedron(
+                shape, int(harmonic_degree), _mean_radius(shape), mu=mu)
     elif model == "ellipsoid":
         a, b, c = (float(s) for s in semi_axes_m)
         shape = Ellipsoid(a, b, c)
@@ -119,11 +140,17 @@ def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.
     hill_dynamics = None
     if frame == "hill":
         from gnc_nodes.models.hill import hill_dynamics_for_body
-        hill_dynamics = hill_dynamics_for_body(orbit, float(gravity.mu), tuple(semi_axes_m),
-                                               spin_rate, srp_accel_1au_m_s2)
+        hill_dynamics = hill_dynamics_for_body(
+            orbit, float(gravity.mu), tuple(semi_axes_m), spin_rate, srp_accel_1au_m_s2,
+            gravity_field=gravity if model == "polyhedron" else None)
     return SmallBody(name=name, model=model, shape=shape, gravity=gravity, spin_rate=spin_rate,
                      dynamics=RotatingBodyDynamics(gravity, spin_rate), frame=frame,
                      hill_dynamics=hill_dynamics, srp_accel_1au_m_s2=float(srp_accel_1au_m_s2))
+
+
+def _mean_radius(shape) -> float:
+    """Volume-equivalent radius (3V / 4π)^(1/3) [m] of a shape."""
+    return float((3.0 * shape.volume / (4.0 * math.pi)) ** (1.0 / 3.0))
 
 
 def radial_altitude(body: SmallBody, r: np.ndarray) -> np.ndarray:

@@ -556,19 +556,58 @@ class ControlledHillDynamics:
         return float("nan")
 
 
-#: Heliocentric orbits a scenario can put its body on (``body.orbit``), by name.
-HILL_ORBITS = {"apophis": APOPHIS}
+class _HillOrbits(dict):
+    """Name -> AsteroidParameters; "bennu" is resolved on first use from
+    :data:`gnc_nodes.models.small_bodies.BENNU` (small_bodies imports this module)."""
+
+    _LAZY = {"bennu": lambda: __import__("gnc_nodes.models.small_bodies",
+                                         fromlist=["BENNU"]).BENNU.asteroid}
+
+    def __missing__(self, key):
+        if key not in self._LAZY:
+            raise KeyError(key)
+        value = self[key] = self._LAZY[key]()
+        return value
+
+    def __contains__(self, key):
+        return dict.__contains__(self, key) or key in self._LAZY
+
+    def __iter__(self):
+        return iter(sorted(set(dict.keys(self)) | set(self._LAZY)))
+
+
+#: Heliocentric orbits a scenario can put its body on (``body.orbit``), by name: Vetrisano's
+#: Apophis (Table 11) and Takahashi's Bennu (Tab. 6.1, epoch at perihelion).
+HILL_ORBITS = _HillOrbits(apophis=APOPHIS)
+#: Solar GM of each orbit's source (Vetrisano's printed value; IAU for the Takahashi sets).
+_ORBIT_MU_SUN = {"bennu": 1.32712440018e20}
 
 
 def hill_dynamics_for_body(orbit, mu_m3s2, semi_axes_m, spin_rate_rad_s, srp_accel_1au_m_s2=0.0,
-                           rtol=1e-10, atol=1e-12):
+                           rtol=1e-10, atol=1e-12, gravity_field=None):
     """Hill-frame dynamics of a scenario body (``gnc_nodes.models.body.make_body`` frame "hill").
 
     orbit: a name in :data:`HILL_ORBITS` (its Kepler elements, epoch at perihelion); the body's
     own μ [m³/s²], ellipsoid semi-axes [m] (C20/C22) and spin rate [rad/s] replace the preset's.
+
+    gravity_field: a body-frame gravity model (e.g. the spherical harmonics of a shape) used
+    instead of point mass + C20/C22: :class:`~gnc_nodes.models.harmonics.BodyFixedGravity` on
+    the body spinning prograde about the Hill +z at spin_rate_rad_s, aligned at t = 0
+    (:func:`~gnc_nodes.models.harmonics.spin_about_hill_z`); μ and semi_axes_m are then unused.
+    Approximation: the real pole is not the orbit normal (Bennu's is 177° from it, nearly
+    retrograde; ``SmallBodyParameters.hill_from_body`` has the thesis's orientation). Solar
+    tide and the far-field SRP along +x̂ as for the ellipsoid terms.
     """
     if orbit not in HILL_ORBITS:
         raise ValueError(f"body.orbit {orbit!r}: expected one of {', '.join(sorted(HILL_ORBITS))}")
+    if gravity_field is not None:
+        from gnc_nodes.models.harmonics import BodyFixedGravity, spin_about_hill_z
+        mu_sun = _ORBIT_MU_SUN.get(orbit, MU_SUN_VETRISANO_M3S2)
+        terms = [BodyFixedGravity(gravity_field, spin_about_hill_z(float(spin_rate_rad_s))),
+                 SolarTide(mu_sun)]
+        if srp_accel_1au_m_s2 > 0:
+            terms.append(SolarRadiationPressure(srp_accel_1au_m_s2))
+        return HillFrameDynamics(HILL_ORBITS[orbit].orbit(0.0, mu_sun), terms, rtol, atol)
     asteroid = replace(HILL_ORBITS[orbit], mu_m3s2=float(mu_m3s2),
                        semi_axes_m=tuple(float(a) for a in semi_axes_m),
                        spin_rate_rad_s=float(spin_rate_rad_s))

@@ -18,6 +18,7 @@ BODY_PARAMETERS = {
     "body.frame": "body_fixed",         # body_fixed | hill (state in the asteroid's Hill frame)
     "body.orbit": "",                   # frame = hill: heliocentric orbit (hill.HILL_ORBITS)
     "body.srp_accel_1au_m_s2": 0.0,     # frame = hill: spacecraft SRP at 1 AU (0 = none)
+    "body.harmonic_degree": 4,          # frame = hill, polyhedron: SH degree of the shape's field
 }
 
 
