@@ -10,13 +10,10 @@ published, and the summary counts the measurements.
 """
 from __future__ import annotations
 
-import subprocess
-import sys
-import time
-
 import numpy as np
 import pytest
 
+from conftest import NodeUnderTest
 from gnc_nodes.models.burn_assembly import BurnAssembler, assemble_burns
 from gnc_nodes.models.dv_meter import DvMeter
 from gnc_nodes.models.thrust import Burn
@@ -100,70 +97,30 @@ def _executed_msg(frame, t0, t1, arcs):
 
 @pytest.mark.ros
 def test_dv_meter_node_measures_each_burn_once_with_the_model_noise(tmp_path):
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-
-    from gnc_msgs.msg import Ack, DeltaVMeasurementArray, ThrustCommand, Tick
+    from gnc_msgs.msg import DeltaVMeasurementArray, ThrustCommand, Tick
     from gnc_nodes import graph
-    from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, node_seed
-    from gnc_nodes.runner import DomainLease, ros_environment, write_param_files
+    from gnc_nodes.nodes.lockstep import node_seed
 
     meter_params = {"sigma_dv_m_s": 1e-4, "proportional": 0.0, "sigma_tau_s": 60.0,
                     "join_gap_s": 0.1}
-    lease = DomainLease()
-    params = {"dv_meter": {"spacecraft": "sc1", "seed": SEED, "frame_id": "test_fixed",
-                           **meter_params, "expected_subscribers": [
-        "/sc1/dv_meter/measurements=1", "/gnc/ack=1", "/gnc/ready=1"]}}
-    files = write_param_files(params, {"dv_meter": "/sc1/dv_meter"}, tmp_path)
-    log_path = tmp_path / "dv_meter.log"
-    log = open(log_path, "w")
-    proc = subprocess.Popen([sys.executable, "-m", "gnc_nodes.nodes.dv_meter", "--ros-args",
-                             "-r", "__ns:=/sc1", "-r", "__node:=dv_meter",
-                             "--params-file", str(files["dv_meter"])],
-                            env=ros_environment(lease.domain_id), stdout=log,
-                            stderr=subprocess.STDOUT)
     frames = _stand_in_frames(np.random.default_rng(3))
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=lease.domain_id)
-    got = {"batches": [], "acks": [], "ready": []}
-    try:
-        node = rclpy.create_node("test_master", context=ctx)
-        node.create_subscription(DeltaVMeasurementArray, "/sc1/dv_meter/measurements",
-                                 got["batches"].append, LOCKSTEP_QOS)
-        node.create_subscription(Ack, graph.ACK_TOPIC, got["acks"].append, LOCKSTEP_QOS)
-        node.create_subscription(Ack, graph.READY_TOPIC, got["ready"].append, LOCKSTEP_QOS)
-        pub_tick = node.create_publisher(Tick, graph.TICK_TOPIC, LOCKSTEP_QOS)
-        pub_ex = node.create_publisher(ThrustCommand, "/sc1/truth/executed_thrust", LOCKSTEP_QOS)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(node)
-
-        def spin_until(cond, timeout=90.0):
-            end = time.monotonic() + timeout
-            while not cond():
-                ex.spin_once(timeout_sec=0.05)
-                assert proc.poll() is None, log_path.read_text()
-                assert time.monotonic() < end, log_path.read_text()
-
-        spin_until(lambda: got["ready"] and pub_tick.get_subscription_count() >= 1
-                   and pub_ex.get_subscription_count() >= 1)
+    with NodeUnderTest(tmp_path, "dv_meter", "/sc1/dv_meter",
+                       {"seed": SEED, "frame_id": "test_fixed", **meter_params},
+                       timeout_s=90.0) as meter:
+        got = meter.subscribe(DeltaVMeasurementArray, "/sc1/dv_meter/measurements")
+        pub_tick = meter.publisher(Tick, graph.TICK_TOPIC)
+        pub_ex = meter.publisher(ThrustCommand, "/sc1/truth/executed_thrust")
+        meter.wait_ready(pub_tick, pub_ex)
         for k, t0, t1, arcs in frames:
             pub_ex.publish(_executed_msg(k, t0, t1, arcs))
             pub_tick.publish(Tick(frame=k, t_start_s=t0, t_end_s=t1, final=k == N_FRAMES))
             if k % 50 == 0:     # keep well inside the QoS depth
-                spin_until(lambda k=k: len(got["acks"]) >= k - 50)
-        spin_until(lambda: len(got["batches"]) == N_FRAMES + 1 and len(got["acks"]) == N_FRAMES + 1)
-        proc.wait(timeout=30)
-        assert proc.returncode == 0, log_path.read_text()
-    finally:
-        ctx.try_shutdown()
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait()
-        log.close()
-        lease.release()
+                meter.spin_until(lambda k=k: len(meter.acks) >= k - 50)
+        meter.spin_until(lambda: len(got) == N_FRAMES + 1 and len(meter.acks) == N_FRAMES + 1)
+        assert meter.exit_code() == 0, meter.log()
+        acks = list(meter.acks)
 
-    batches = sorted(got["batches"], key=lambda b: b.frame)
+    batches = sorted(got, key=lambda b: b.frame)
     assert [b.frame for b in batches] == list(range(N_FRAMES + 1))
     assert all(b.sensor == "dv_meter" and b.header.frame_id == "test_fixed" for b in batches)
     meas = [m for b in batches for m in b.measurements]
@@ -196,7 +153,7 @@ def test_dv_meter_node_measures_each_burn_once_with_the_model_noise(tmp_path):
         n = e.size
         assert abs(e.mean()) < 4.0 / np.sqrt(n)
         assert abs(e.std(ddof=1) - 1.0) < 4.0 / np.sqrt(2 * n)
-    ack = got["acks"][-1]
+    ack = acks[-1]
     assert ack.node == "/sc1/dv_meter" and ack.frame == N_FRAMES
     assert dict(zip(ack.topics, ack.published_counts))["/sc1/dv_meter/measurements"] == N_FRAMES + 1
 

@@ -8,24 +8,18 @@ node's seeded stream (the feature set is its first draw, the noise the following
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 
-from gnc_msgs.msg import Ack, RangeAnglesArray, Tick, TrajectorySegment
+from conftest import NodeUnderTest
+from gnc_msgs.msg import RangeAnglesArray, Tick, TrajectorySegment
 from gnc_nodes import graph
 from gnc_nodes.models.body import make_body
 from gnc_nodes.models.feature_camera import CentroidLidarSensor, SensorErrors
 from gnc_nodes.models.hill import APOPHIS
-from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, node_seed
+from gnc_nodes.nodes.lockstep import node_seed
 from gnc_nodes.nodes.params import to_float_array
-from gnc_nodes.runner import DomainLease, ros_environment, write_param_files
 
 pytestmark = pytest.mark.ros
 
@@ -40,20 +34,9 @@ R0 = np.array([493.2, -5112.3, -1358.1])      # Vetrisano Ch. 3.12.3 start [m, H
 V0 = np.array([0.01, 0.02, -0.005])           # straight line: the Hermite segment is exact
 
 
-def _start(tmp_path, params):
-    lease = DomainLease()
-    params = {"feature_camera": {"spacecraft": "sc1", "seed": SEED, "frame_id": "apophis_hill",
-                                 **params, "expected_subscribers": [
-        "/sc1/feature_camera/measurements=1", "/gnc/ack=1", "/gnc/ready=1"]}}
-    files = write_param_files(params, {"feature_camera": "/sc1/feature_camera"}, tmp_path)
-    log_path = tmp_path / "feature_camera.log"
-    log = open(log_path, "w")
-    cmd = [sys.executable, "-m", "gnc_nodes.nodes.feature_camera", "--ros-args",
-           "-r", "__ns:=/sc1", "-r", "__node:=feature_camera",
-           "--params-file", str(files["feature_camera"])]
-    proc = subprocess.Popen(cmd, env=ros_environment(lease.domain_id), stdout=log,
-                            stderr=subprocess.STDOUT)
-    return lease, proc, log, log_path
+def _camera(tmp_path, params):
+    return NodeUnderTest(tmp_path, "feature_camera", "/sc1/feature_camera",
+                         {"seed": SEED, "frame_id": "apophis_hill", **params})
 
 
 def _segment(frame, t0, t1):
@@ -66,46 +49,20 @@ def _segment(frame, t0, t1):
 
 
 def test_feature_camera_publishes_the_sensor_model_samples(tmp_path):
-    lease, proc, log, log_path = _start(tmp_path, {**BODY, **CAMERA})
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=lease.domain_id)
-    got = {"batches": [], "acks": [], "ready": []}
-    try:
-        node = rclpy.create_node("test_master", context=ctx)
-        node.create_subscription(RangeAnglesArray, "/sc1/feature_camera/measurements",
-                                 got["batches"].append, LOCKSTEP_QOS)
-        node.create_subscription(Ack, graph.ACK_TOPIC, got["acks"].append, LOCKSTEP_QOS)
-        node.create_subscription(Ack, graph.READY_TOPIC, got["ready"].append, LOCKSTEP_QOS)
-        pub_tick = node.create_publisher(Tick, graph.TICK_TOPIC, LOCKSTEP_QOS)
-        pub_seg = node.create_publisher(TrajectorySegment, "/sc1/truth/segment", LOCKSTEP_QOS)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(node)
-
-        def spin_until(cond, timeout=60.0):
-            end = time.monotonic() + timeout
-            while not cond():
-                ex.spin_once(timeout_sec=0.05)
-                assert proc.poll() is None, log_path.read_text()
-                assert time.monotonic() < end, log_path.read_text()
-
-        spin_until(lambda: got["ready"] and pub_tick.get_subscription_count() >= 1
-                   and pub_seg.get_subscription_count() >= 1)
+    with _camera(tmp_path, {**BODY, **CAMERA}) as cam:
+        got = cam.subscribe(RangeAnglesArray, "/sc1/feature_camera/measurements")
+        pub_tick = cam.publisher(Tick, graph.TICK_TOPIC)
+        pub_seg = cam.publisher(TrajectorySegment, "/sc1/truth/segment")
+        cam.wait_ready(pub_tick, pub_seg)
         frames = [(0, 0.0, 0.0), (1, 0.0, 1800.0), (2, 1800.0, 2400.0)]
         for k, t0, t1 in frames:
             pub_seg.publish(_segment(k, t0, t1))
             pub_tick.publish(Tick(frame=k, t_start_s=t0, t_end_s=t1, final=k == len(frames) - 1))
-        spin_until(lambda: len(got["batches"]) == 3 and len(got["acks"]) == 3)
-        proc.wait(timeout=30)
-        assert proc.returncode == 0, log_path.read_text()
-    finally:
-        ctx.try_shutdown()
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait()
-        log.close()
-        lease.release()
+        cam.spin_until(lambda: len(got) == 3 and len(cam.acks) == 3)
+        assert cam.exit_code() == 0, cam.log()
+        acks = list(cam.acks)
 
-    batches = sorted(got["batches"], key=lambda b: b.frame)
+    batches = sorted(got, key=lambda b: b.frame)
     assert [len(b.samples) for b in batches] == [1, 3, 1]     # t = 0 | 600, 1200, 1800 | 2400 s
     assert all(b.sensor == "feature_camera" and b.header.frame_id == "apophis_hill" for b in batches)
     # the same sensor, from the same body and the node's stream
@@ -130,20 +87,14 @@ def test_feature_camera_publishes_the_sensor_model_samples(tmp_path):
         assert (s.range_sigma, s.angle_sigma) == (10.0, 1e-3)
     # range to the surface, not to the centre of mass: about |r| minus a body radius
     assert 5100.0 < samples[0].true_range < np.linalg.norm(R0) - 90.0
-    ack = got["acks"][-1]
+    ack = acks[-1]
     assert ack.node == "/sc1/feature_camera" and ack.frame == 2
     assert dict(zip(ack.topics, ack.published_counts))["/sc1/feature_camera/measurements"] == 3
 
 
 def test_feature_camera_refuses_a_body_fixed_body(tmp_path):
     body = {**BODY, "body.frame": "body_fixed", "body.orbit": ""}
-    lease, proc, log, log_path = _start(tmp_path, {**body, **CAMERA})
-    try:
-        assert proc.wait(timeout=60) == 1
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait()
-        log.close()
-        lease.release()
-    assert "body.frame must be 'hill'" in log_path.read_text()
+    with _camera(tmp_path, {**body, **CAMERA}) as cam:
+        assert cam.exit_code(timeout_s=60) == 1
+        log = cam.log()
+    assert "body.frame must be 'hill'" in log
