@@ -79,6 +79,16 @@ NODE_SPECS: dict[str, NodeSpec] = {
         description="Hill-frame camera + LIDAR: angles to the centroid of the visible surface "
                     "features and the range to the surface along that line (Vetrisano 2016).",
     ),
+    "centroid_camera": NodeSpec(
+        executable="centroid_camera",
+        namespaced=True,
+        publishes={"/{sc}/centroid_camera/observations": "gnc_msgs/msg/CentroidObservationArray",
+                   ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
+        subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
+                    "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment"},
+        description="Hill-frame centroid camera: direction to the body centre and apparent "
+                    "size R/r (Takahashi 2022 §5.1).",
+    ),
     "dv_meter": NodeSpec(
         executable="dv_meter",
         namespaced=True,
@@ -98,6 +108,7 @@ NODE_SPECS: dict[str, NodeSpec] = {
                     "/{sc}/lidar/ranges": "gnc_msgs/msg/AltimeterRangeArray",
                     "/{sc}/navcam/observations": "gnc_msgs/msg/OpticalObservationArray",
                     "/{sc}/feature_camera/measurements": "gnc_msgs/msg/RangeAnglesArray",
+                    "/{sc}/centroid_camera/observations": "gnc_msgs/msg/CentroidObservationArray",
                     "/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand"},
         description="Onboard estimator (EKF, UKF, EHF, UHF) on position and velocity.",
     ),
@@ -119,6 +130,7 @@ NODE_SPECS: dict[str, NodeSpec] = {
                    "/{sc}/lidar/ranges": "gnc_msgs/msg/AltimeterRangeArray",
                    "/{sc}/navcam/observations": "gnc_msgs/msg/OpticalObservationArray",
                    "/{sc}/feature_camera/measurements": "gnc_msgs/msg/RangeAnglesArray",
+                   "/{sc}/centroid_camera/observations": "gnc_msgs/msg/CentroidObservationArray",
                    "/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand",
                    "/{sc}/truth/state": "gnc_msgs/msg/SpacecraftState"},
         subscribes={ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
@@ -151,7 +163,8 @@ def recorded_topics(nodes: list[str], spacecraft: str) -> dict[str, str]:
 
 #: nav_filter's sensor inputs: it subscribes only to the sensors of its ``sensors`` parameter
 FILTER_SENSOR_TOPICS = {"lidar": "/{sc}/lidar/ranges", "navcam": "/{sc}/navcam/observations",
-                        "feature_camera": "/{sc}/feature_camera/measurements"}
+                        "feature_camera": "/{sc}/feature_camera/measurements",
+                        "centroid_camera": "/{sc}/centroid_camera/observations"}
 
 
 def subscriptions(name: str, filter_sensors=None) -> list[str]:

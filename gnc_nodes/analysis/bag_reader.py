@@ -684,6 +684,7 @@ def run_topics(spacecraft: str) -> dict[str, str]:
         "touchdown": f"{ns}/truth/touchdown",
         "lidar": f"{ns}/lidar/ranges", "navcam": f"{ns}/navcam/observations",
         "feature_camera": f"{ns}/feature_camera/measurements",
+        "centroid_camera": f"{ns}/centroid_camera/observations",
         "dv_meter": f"{ns}/dv_meter/measurements", "executed_thrust": f"{ns}/truth/executed_thrust",
         "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
         "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",

@@ -16,8 +16,8 @@ from pathlib import Path
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
-from gnc_msgs.msg import (AltimeterRangeArray, OpticalObservationArray, RangeAnglesArray,
-                          SpacecraftState, ThrustCommand, Tick)
+from gnc_msgs.msg import (AltimeterRangeArray, CentroidObservationArray, OpticalObservationArray,
+                          RangeAnglesArray, SpacecraftState, ThrustCommand, Tick)
 from gnc_nodes import graph
 from gnc_nodes.analysis.bag_reader import read_raw
 from gnc_nodes.nodes.lockstep import ClockMaster, run_node
@@ -26,6 +26,7 @@ PLAYED = {  # topic template -> message type
     "/{sc}/lidar/ranges": AltimeterRangeArray,
     "/{sc}/navcam/observations": OpticalObservationArray,
     "/{sc}/feature_camera/measurements": RangeAnglesArray,
+    "/{sc}/centroid_camera/observations": CentroidObservationArray,
     "/{sc}/guidance/thrust_command": ThrustCommand,
     "/{sc}/truth/state": SpacecraftState,
 }

@@ -1,0 +1,90 @@
+"""centroid_camera: direction to the body's centroid and its apparent size (Takahashi 2022 §5.1).
+
+Every ``image_interval_s`` (t = n × interval, including the epoch in the initialisation frame
+0) it samples the truth segment (Hill frame) and publishes the frame's images in one
+CentroidObservationArray: Y1 = −r̂ and Y2 = R/r with σ_θ = IFOV √(1 + (r_ref/r)²)
+(Eq. 5.5), IFOV = ``fov_deg`` / ``pixels``; an image in which the body overfills the field of
+view (Eq. 5.6) is published with ``valid = false``. R is the body's volume-equivalent mean
+radius (``SmallBody.mean_radius_m``). The physics is
+:class:`gnc_nodes.models.centroid_camera.CentroidCameraModel`. Needs ``body.frame: hill``.
+See docs/nodes.md.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gnc_msgs.msg import CentroidObservation, CentroidObservationArray, TrajectorySegment
+from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel
+from gnc_nodes.nodes.feature_camera import _positions
+from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
+from gnc_nodes.nodes.params import declare_body
+from gnc_nodes.nodes.sensor_common import sample_times
+
+
+class CentroidCamera(LockstepNode):
+    def __init__(self):
+        super().__init__("centroid_camera")
+        body = declare_body(self)
+        if body.frame != "hill":
+            raise ValueError(f"centroid_camera: body.frame must be 'hill', got {body.frame!r}")
+        self.declare_parameter("image_interval_s", 7200.0)
+        self.declare_parameter("fov_deg", 60.0)
+        self.declare_parameter("pixels", 1000)
+        self.declare_parameter("r_ref_m", 1000.0)
+        self.interval_s = float(self.get_parameter("image_interval_s").value)
+        fov_deg = float(self.get_parameter("fov_deg").value)
+        pixels = int(self.get_parameter("pixels").value)
+        r_ref = float(self.get_parameter("r_ref_m").value)
+        if not (self.interval_s > 0 and 0 < fov_deg < 180 and pixels >= 1 and r_ref >= 0):
+            raise ValueError("centroid_camera: image_interval_s > 0, 0 < fov_deg < 180, "
+                             "pixels >= 1 and r_ref_m >= 0 are required")
+        self.model = CentroidCameraModel(Camera(math.radians(fov_deg), pixels), r_ref,
+                                         position_index=0, radius_index=None, state_dim=6,
+                                         radius_m=body.mean_radius_m)
+        self.pub = self.counted_publisher(CentroidObservationArray,
+                                          "centroid_camera/observations")
+        self.add_input("segment", TrajectorySegment, f"/{self.spacecraft}/truth/segment")
+
+    def on_frame(self, tick, inputs) -> None:
+        out = CentroidObservationArray()
+        stamp_from_seconds(out.header.stamp, tick.t_end_s)
+        out.header.frame_id = self.frame_id
+        out.frame = tick.frame
+        out.sensor = "centroid_camera"
+        out.fov_rad = float(self.model.camera.fov_rad)
+        rate = 1.0 / self.interval_s
+        times = np.round(sample_times(tick.t_start_s, tick.t_end_s, rate) * 1e9) / 1e9
+        n0 = tick.t_start_s * rate
+        if tick.frame == 0 and abs(n0 - round(n0)) < 1e-9:
+            times = np.array([tick.t_start_s])     # the epoch: as feature_camera
+        if times.size:
+            r = _positions(inputs["segment"], times)
+            out.samples = [self._sample(t, rk) for t, rk in zip(times.tolist(), r)]
+        self.pub.publish(out)
+
+    def _sample(self, t: float, r) -> CentroidObservation:
+        s = CentroidObservation()
+        stamp_from_seconds(s.header.stamp, t)
+        s.header.frame_id = self.frame_id
+        s.time_s = t
+        x = np.concatenate([np.asarray(r, float), np.zeros(3)])
+        true = self.model.h(x)
+        measured = self.model.simulate(x, self.rng)   # NaN when the body overfills the FOV
+        s.valid = bool(np.all(np.isfinite(measured)))
+        s.true_direction.x, s.true_direction.y, s.true_direction.z = (float(v) for v in true[:3])
+        s.true_apparent_size = float(true[3])
+        s.direction.x, s.direction.y, s.direction.z = (float(v) for v in measured[:3])
+        s.apparent_size = float(measured[3])
+        s.sigma_theta = self.model.sigma_theta(x)
+        s.body_radius = float(self.model.radius_m)
+        return s
+
+
+def main(args=None):
+    run_node(CentroidCamera, args)
+
+
+if __name__ == "__main__":
+    main()

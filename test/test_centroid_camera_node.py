@@ -1,0 +1,98 @@
+"""The centroid_camera node as a real process over DDS, with the test playing the clock master
+(Tick + TrajectorySegment, as test_feature_camera_node.py does).
+
+The published images must be exactly those of
+:class:`gnc_nodes.models.centroid_camera.CentroidCameraModel` (Takahashi 2022 §5.1) on the
+node's seeded stream, with the body's volume-equivalent radius; an image in which the body
+overfills the field of view is published with ``valid = false`` and NaN measured values.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import NodeUnderTest
+from gnc_msgs.msg import CentroidObservationArray, Tick, TrajectorySegment
+from gnc_nodes import graph
+from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel, angular_sigma_rad
+from gnc_nodes.nodes.lockstep import node_seed
+from gnc_nodes.nodes.params import to_float_array
+
+pytestmark = pytest.mark.ros
+
+SEED = 5
+RADIUS = 246.0
+BODY = {"body.model": "point_mass", "body.gm_m3_s2": 5.2, "body.semi_axes_m": [RADIUS] * 3,
+        "body.spin_period_s": 15444.0, "body.frame": "hill", "body.orbit": "bennu",
+        "body.srp_accel_1au_m_s2": 1.01333e-7}
+CAMERA = {"image_interval_s": 600.0, "fov_deg": 6.0, "pixels": 1000, "r_ref_m": 1000.0}
+R0 = np.array([-10000.0, 300.0, -150.0])     # [m, Hill]
+V0 = np.array([10.0 / 3.0, 0.0, 0.0])        # straight in: 4 km at 1800 s (6 deg limit 4.69 km)
+
+
+def _camera(tmp_path, params):
+    return NodeUnderTest(tmp_path, "centroid_camera", "/sc1/centroid_camera",
+                         {"seed": SEED, "frame_id": "bennu_hill", **params})
+
+
+def _segment(frame, t0, t1):
+    times = [t0, t1] if t1 > t0 else [t0]
+    r = np.array([R0 + V0 * t for t in times])
+    return TrajectorySegment(frame=frame, spacecraft="sc1", time_s=to_float_array(times),
+                             position=to_float_array(r.ravel()),
+                             velocity=to_float_array(np.tile(V0, len(times))),
+                             acceleration=to_float_array(np.zeros(3 * len(times))))
+
+
+def test_centroid_camera_publishes_the_model_images(tmp_path):
+    with _camera(tmp_path, {**BODY, **CAMERA}) as cam:
+        got = cam.subscribe(CentroidObservationArray, "/sc1/centroid_camera/observations")
+        pub_tick = cam.publisher(Tick, graph.TICK_TOPIC)
+        pub_seg = cam.publisher(TrajectorySegment, "/sc1/truth/segment")
+        cam.wait_ready(pub_tick, pub_seg)
+        frames = [(0, 0.0, 0.0), (1, 0.0, 1500.0), (2, 1500.0, 1800.0)]
+        for k, t0, t1 in frames:
+            pub_seg.publish(_segment(k, t0, t1))
+            pub_tick.publish(Tick(frame=k, t_start_s=t0, t_end_s=t1, final=k == len(frames) - 1))
+        cam.spin_until(lambda: len(got) == 3 and len(cam.acks) == 3)
+        assert cam.exit_code() == 0, cam.log()
+        acks = list(cam.acks)
+
+    batches = sorted(got, key=lambda b: b.frame)
+    assert [len(b.samples) for b in batches] == [1, 2, 1]     # t = 0 | 600, 1200 | 1800 s
+    assert all(b.sensor == "centroid_camera" and b.header.frame_id == "bennu_hill"
+               for b in batches)
+    assert batches[0].fov_rad == pytest.approx(math.radians(6.0))
+    model = CentroidCameraModel(Camera(math.radians(6.0), 1000), 1000.0, position_index=0,
+                                radius_index=None, state_dim=6, radius_m=RADIUS)
+    rng = np.random.default_rng(node_seed(SEED, "/sc1/centroid_camera"))
+    samples = [s for b in batches for s in b.samples]
+    for s, t in zip(samples, [0.0, 600.0, 1200.0, 1800.0], strict=True):
+        x = np.concatenate([R0 + V0 * t, np.zeros(3)])
+        true, measured = model.h(x), model.simulate(x, rng)
+        r = np.linalg.norm(x[:3])
+        assert s.time_s == t and (s.header.stamp.sec, s.header.stamp.nanosec) == (int(t), 0)
+        assert s.body_radius == pytest.approx(RADIUS, rel=1e-12)
+        assert s.sigma_theta == pytest.approx(float(angular_sigma_rad(r, math.radians(6.0) / 1000)))
+        np.testing.assert_allclose([s.true_direction.x, s.true_direction.y, s.true_direction.z,
+                                    s.true_apparent_size], true, rtol=1e-12, atol=1e-15)
+        got_z = [s.direction.x, s.direction.y, s.direction.z, s.apparent_size]
+        if t < 1800.0:
+            assert s.valid
+            np.testing.assert_allclose(got_z, measured, rtol=1e-12, atol=1e-15)
+            assert s.apparent_size == pytest.approx(RADIUS / r, abs=5 * s.sigma_theta)
+        else:                      # 4 km < 19.08 R = 4.69 km: the body overfills 6 degrees
+            assert not s.valid and np.all(np.isnan(got_z))
+    ack = acks[-1]
+    assert ack.node == "/sc1/centroid_camera" and ack.frame == 2
+    assert dict(zip(ack.topics, ack.published_counts))["/sc1/centroid_camera/observations"] == 3
+
+
+def test_centroid_camera_refuses_a_body_fixed_body(tmp_path):
+    body = {**BODY, "body.frame": "body_fixed", "body.orbit": ""}
+    with _camera(tmp_path, {**body, **CAMERA}) as cam:
+        assert cam.exit_code(timeout_s=60) == 1
+        log = cam.log()
+    assert "body.frame must be 'hill'" in log
