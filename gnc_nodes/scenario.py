@@ -50,6 +50,7 @@ class BodyConfig(_Strict):
     frame: Literal["body_fixed", "hill"] = "body_fixed"
     orbit: str = ""                       # frame hill: a name in gnc_nodes.models.hill.HILL_ORBITS
     srp_accel_1au_m_s2: NonNegative = 0.0  # frame hill: spacecraft SRP acceleration at 1 AU
+    harmonic_degree: Annotated[int, Field(ge=1, le=12)] = 4  # frame hill, polyhedron: SH degree
 
     @field_validator("semi_axes_m")
     @classmethod
@@ -100,6 +101,14 @@ class FeatureCameraParams(_Strict):
     feature_count: Annotated[int, Field(ge=10)] = 1000
 
 
+class CentroidCameraParams(_Strict):
+    """Hill-frame centroid direction + apparent size camera (Takahashi 2022 §5.1, Eq. 5.5)."""
+    image_interval_s: Positive = 7200.0      # one image every 2 h (§6.1.2)
+    fov_deg: Annotated[float, Field(gt=0, lt=180)] = 60.0   # 6 (narrow) or 60 (wide)
+    pixels: Annotated[int, Field(ge=1)] = 1000
+    r_ref_m: NonNegative = 1000.0            # shape-model reference distance of Eq. 5.5
+
+
 class DvMeterParams(_Strict):
     """Accelerometer ΔV and burn time per burn (Takahashi 2022 §5.1, Eq. 5.9; notes §2.2)."""
     sigma_dv_m_s: NonNegative = 1.0e-4       # σ_ΔV,meas per axis (0.1 mm/s)
@@ -111,7 +120,7 @@ class DvMeterParams(_Strict):
 class NavFilterParams(_Strict):
     # the estimators of gnc_nodes.flight.frame_navigation.FILTER_TYPES (a test keeps them equal)
     filter_type: Literal["ekf", "ukf", "ehf", "uhf"] = "ekf"
-    sensors: list[Literal["lidar", "navcam", "feature_camera"]] = ["lidar", "navcam"]
+    sensors: list[Literal["lidar", "navcam", "feature_camera", "centroid_camera"]] = ["lidar", "navcam"]
     accel_noise_psd: Positive = 1.0e-12
     gate_sigma: Positive = 5.0
     initial_sigma: Vec6 = [5.0, 5.0, 5.0, 0.002, 0.002, 0.002]
@@ -153,6 +162,7 @@ class Nodes(_Strict):
     lidar: Optional[LidarParams] = None
     navcam: Optional[NavcamParams] = None
     feature_camera: Optional[FeatureCameraParams] = None
+    centroid_camera: Optional[CentroidCameraParams] = None
     dv_meter: Optional[DvMeterParams] = None
     nav_filter: Optional[NavFilterParams] = None
     guidance: GuidanceParams
@@ -257,11 +267,17 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         for sensor in ("lidar", "navcam"):
             if getattr(s.nodes, sensor) is not None:
                 problems.append(f"nodes.{sensor}: a body-fixed sensor; not available with "
-                                "body.frame 'hill' (use feature_camera)")
+                                "body.frame 'hill' (use feature_camera or centroid_camera)")
         nf_hill = s.nodes.nav_filter
-        if nf_hill is not None and nf_hill.sensors != ["feature_camera"]:
+        hill_sensors = ("feature_camera", "centroid_camera")
+        if nf_hill is not None and (not nf_hill.sensors
+                                    or any(x not in hill_sensors for x in nf_hill.sensors)):
             problems.append(f"nodes.nav_filter.sensors: {nf_hill.sensors} in the Hill frame; "
-                            "expected [feature_camera]")
+                            f"expected a subset of {list(hill_sensors)}")
+        if "feature_camera" in (nf_hill.sensors if nf_hill is not None else []) \
+                and s.body.model == "polyhedron":
+            problems.append("nodes.nav_filter.sensors: feature_camera needs an ellipsoid body "
+                            "(its range model); use centroid_camera with a polyhedron")
     elif s.body.orbit:
         problems.append("body.orbit: only for body.frame 'hill'")
     if s.nodes.guidance.mode == "tpbvp_hover":
@@ -280,6 +296,8 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         problems.append("nodes.truth_sim.disturbance.srp_fraction_sigma: needs body.frame 'hill'")
     if s.nodes.feature_camera is not None and not hill:
         problems.append("nodes.feature_camera: needs body.frame 'hill'")
+    if s.nodes.centroid_camera is not None and not hill:
+        problems.append("nodes.centroid_camera: needs body.frame 'hill'")
     nf = s.nodes.nav_filter
     if nf is not None:
         for sensor in nf.sensors:
@@ -312,7 +330,8 @@ def body_parameters(s: Scenario, base_dir: Path) -> dict:
             "body.shape_file": resolve_shape_file(s, base_dir) if b.shape_file else "",
             "body.density_kg_m3": b.density_kg_m3, "body.spin_period_s": b.spin_period_s,
             "body.gm_m3_s2": b.gm_m3_s2, "body.frame": b.frame, "body.orbit": b.orbit,
-            "body.srp_accel_1au_m_s2": b.srp_accel_1au_m_s2}
+            "body.srp_accel_1au_m_s2": b.srp_accel_1au_m_s2,
+            "body.harmonic_degree": b.harmonic_degree}
 
 
 class ExpandedScenario(BaseModel):
@@ -354,8 +373,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     else:
         touchdown_target = g.touchdown_target_m
 
-    names = [n for n in ("truth_sim", "lidar", "navcam", "feature_camera", "dv_meter",
-                         "nav_filter", "guidance", "recorder")
+    names = [n for n in ("truth_sim", "lidar", "navcam", "feature_camera", "centroid_camera",
+                         "dv_meter", "nav_filter", "guidance", "recorder")
              if getattr(s.nodes, n) is not None]
     fq = {n: (f"/{s.spacecraft}/{n}" if graph.NODE_SPECS[n].namespaced else f"/{n}")
           for n in names}
@@ -389,6 +408,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
         params["navcam"] = {**common, **s.nodes.navcam.model_dump()}
     if s.nodes.feature_camera is not None:
         params["feature_camera"] = {**common, **bp, **s.nodes.feature_camera.model_dump()}
+    if s.nodes.centroid_camera is not None:
+        params["centroid_camera"] = {**common, **bp, **s.nodes.centroid_camera.model_dump()}
     if s.nodes.dv_meter is not None:
         params["dv_meter"] = {**common, **s.nodes.dv_meter.model_dump()}
     nf = s.nodes.nav_filter

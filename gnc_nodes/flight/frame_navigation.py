@@ -15,7 +15,8 @@ counts and per-update statistics.
 A body flown in the asteroid Hill frame (``body.frame == "hill"``, the Vetrisano 2016
 Apophis benchmark) gets :class:`~gnc_nodes.flight.hill_filters.HillFilter` instead, for every
 ``filter_type``: the library estimator on the non-linear Hill-frame dynamics with the
-feature camera's range and angles (sensor ``feature_camera``, the only one it accepts).
+feature camera's range and angles (sensor ``feature_camera``) and/or the centroid camera's
+direction and apparent size (sensor ``centroid_camera``, Takahashi 2022 §5.1).
 """
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
-from gnc_nodes.flight.hill_filters import RANGE_ANGLES, HillFilter
+from gnc_nodes.flight.hill_filters import CENTROID, RANGE_ANGLES, HillFilter
 from gnc_nodes.flight.hover_filters import HoverFilter
 from gnc_nodes.models.thrust import command_thrust
 
@@ -33,9 +34,10 @@ from gnc_nodes.models.thrust import command_thrust
 FILTER_TYPES = ("ekf", "ukf", "ehf", "uhf")
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz"]
 #: sensor node -> kind of measurement it provides to the filter
-SENSOR_KINDS = {"lidar": ALTIMETER, "navcam": OPTICAL, "feature_camera": RANGE_ANGLES}
+SENSOR_KINDS = {"lidar": ALTIMETER, "navcam": OPTICAL, "feature_camera": RANGE_ANGLES,
+                "centroid_camera": CENTROID}
 #: sensors each body frame supports (the models of lidar / navcam are body-fixed)
-FRAME_SENSORS = {"body_fixed": ("lidar", "navcam"), "hill": ("feature_camera",)}
+FRAME_SENSORS = {"body_fixed": ("lidar", "navcam"), "hill": ("feature_camera", "centroid_camera")}
 
 
 def _vec(v) -> np.ndarray:
@@ -50,7 +52,13 @@ def measurements_from_batch(kind: str, batch) -> list[Measurement]:
     """One sensor batch message -> filter measurements (invalid samples kept, as NaN).
 
     RANGE_ANGLES (RangeAnglesArray): value [range, azimuth, elevation] (3,), sigma
-    (range_sigma, angle_sigma), time the sample's exact ``time_s``."""
+    (range_sigma, angle_sigma), time the sample's exact ``time_s``.
+    CENTROID (CentroidObservationArray): value [−r̂ (3), R/r] (4,), sigma σ_θ, time ``time_s``."""
+    if kind == CENTROID:
+        return [Measurement(float(s.time_s), CENTROID,
+                            np.array([*_vec(s.direction), s.apparent_size], float) if s.valid
+                            else np.full(4, np.nan), float(s.sigma_theta))
+                for s in batch.samples]
     if kind == RANGE_ANGLES:
         return [Measurement(float(s.time_s), RANGE_ANGLES,
                             np.array([s.range, s.azimuth, s.elevation], float) if s.valid
@@ -193,6 +201,8 @@ class FrameNavigator:
             self.filter = HillFilter(config.filter_type, body.hill_dynamics, body.shape,
                                      body.spin_rate, x0, P0, config.accel_noise_psd,
                                      gate_sigma=config.gate_sigma, t0=config.start_time_s,
+                                     body_radius_m=body.mean_radius_m,
+                                     kinds=tuple(SENSOR_KINDS[s] for s in self.sensors),
                                      **config.estimator_options())
         elif config.filter_type == "ekf":
             self.filter = HoverEKF(body.gravity, body.spin_rate, x0, P0, config.accel_noise_psd,

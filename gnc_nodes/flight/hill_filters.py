@@ -20,7 +20,11 @@ filter behind the interface :class:`~gnc_nodes.flight.frame_navigation.FrameNavi
   with the filter model :class:`~gnc_nodes.models.feature_camera.RangeAnglesModel` (angles to
   the centre of mass, range to the rotating ellipsoid along that line; the centroid offset
   and the sensor biases are unmodelled, as in the thesis), R = diag(σ_r², σ_a², σ_a²) from the
-  sigmas each sample advertises;
+  sigmas each sample advertises; or (kind :data:`CENTROID`, Takahashi 2022 §5.1) the
+  centroid camera's z = [−r̂ (3), R/r] with
+  :class:`~gnc_nodes.models.centroid_camera.CentroidCameraModel` on the 6-state (R the known
+  body radius ``body_radius_m``), R = σ_θ² I₄ (the thesis form; its NIS has 3 effective
+  degrees of freedom, gated here at dof 4);
 * estimator: any of :func:`gnc_nodes.estimation.make_estimator` ("ekf", "ukf", "ehf", "uhf"),
   χ² innovation gate at the probability of a two-sided ``gate_sigma``-σ interval (as the
   hovering filters), invalid (NaN, non-positive sigma, innovation covariance not positive
@@ -40,15 +44,18 @@ import numpy as np
 from gnc_nodes.estimation import make_estimator, snc_q
 from gnc_nodes.flight.hover_ekf import Measurement, UpdateResult
 from gnc_nodes.flight.hover_filters import gate_probability
+from gnc_nodes.models.centroid_camera import WIDE_CAMERA, CentroidCameraModel
 from gnc_nodes.models.feature_camera import RangeAnglesModel
 from gnc_nodes.models.hill import ConstantAcceleration
 from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
-__all__ = ["RANGE_ANGLES", "HillFilterStats", "ThrustedHillDynamics", "HillFilter"]
+__all__ = ["RANGE_ANGLES", "CENTROID", "HillFilterStats", "ThrustedHillDynamics", "HillFilter"]
 
 #: measurement kind of the feature camera + LIDAR: value [range m, azimuth rad, elevation rad]
 #: (3,), sigma (range_sigma_m, angle_sigma_rad)
 RANGE_ANGLES = "range_angles"
+#: measurement kind of the centroid camera: value [−r̂ (3), R/r] (4,), sigma σ_θ [rad]
+CENTROID = "centroid"
 
 
 class HillFilterStats:
@@ -125,7 +132,10 @@ class HillFilter:
     t = spin_angle_at_epoch_rad = 0 (:func:`gnc_nodes.models.hill.body_rotation`); x0 (6,),
     P0 (6, 6) [m, m/s] at t0 [s]; accel_noise_psd q [m²/s³]; gate_sigma: n-σ-equivalent χ²
     gate (None-gate above ~8.3 σ, :func:`~gnc_nodes.flight.hover_filters.gate_probability`);
-    range_sigma [m], angle_sigma [rad]: used when a measurement carries no sigma; ``options``:
+    range_sigma [m], angle_sigma [rad]: used when a measurement carries no sigma;
+    body_radius_m: the known radius R [m] of the centroid camera's size model (None: the
+    ellipsoid's volume-equivalent radius); kinds: the measurement kinds counted in ``stats``
+    (:data:`RANGE_ANGLES`, :data:`CENTROID`); ``options``:
     the estimator's keyword arguments (UKF/UHF ``alpha``, ``beta``, ``kappa``; EHF/UHF
     ``alpha_inf``, ``rho``).
 
@@ -136,8 +146,9 @@ class HillFilter:
 
     def __init__(self, filter_type: str, dynamics, ellipsoid, spin_rate, x0, P0, accel_noise_psd,
                  gate_sigma=5.0, t0=0.0, range_sigma=10.0, angle_sigma=1e-3,
-                 spin_angle_at_epoch_rad=0.0, **options):
-        if not hasattr(ellipsoid, "semi_axes"):
+                 spin_angle_at_epoch_rad=0.0, body_radius_m=None, kinds=(RANGE_ANGLES,),
+                 **options):
+        if RANGE_ANGLES in kinds and not hasattr(ellipsoid, "semi_axes"):
             raise ValueError("HillFilter needs an ellipsoid onboard shape for the range model, "
                              f"got {type(ellipsoid).__name__}")
         if not accel_noise_psd > 0:
@@ -155,7 +166,10 @@ class HillFilter:
         self.gate_probability = gate_probability(gate_sigma)
         self._t = float(t0)
         self.frame = (self._t, self._t)
-        self.stats = HillFilterStats()
+        self.stats = HillFilterStats(tuple(kinds))
+        if body_radius_m is None and hasattr(ellipsoid, "volume"):
+            body_radius_m = (3.0 * ellipsoid.volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+        self.body_radius_m = None if body_radius_m is None else float(body_radius_m)
         self.last_innovation = None
         self.last_S = None
         self.dynamics = ThrustedHillDynamics(dynamics)
@@ -198,9 +212,42 @@ class HillFilter:
         self._t = float(t)
 
     # ------------------------------------------------------------------ measurement update
-    def _reject(self, dof, reason):
-        self.stats.invalid[RANGE_ANGLES] += 1
+    def _reject(self, dof, reason, kind=RANGE_ANGLES):
+        self.stats.invalid[kind] += 1
         return UpdateResult(False, np.nan, dof, reason)
+
+    def _fuse(self, kind, z, model, R) -> UpdateResult:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            res = self.estimator.update(z, model, R, self.gate_probability)
+        self.last_innovation, self.last_S = res.innovation, res.S
+        if res.accepted:
+            self.stats.accepted[kind] += 1
+            self.stats.consecutive_gated = 0
+            return UpdateResult(True, res.nis, res.dof, "ok")
+        if res.reason == "gated":
+            self.stats.gated[kind] += 1
+            self.stats.consecutive_gated += 1
+            return UpdateResult(False, res.nis, res.dof, "gated")
+        return self._reject(res.dof, "invalid", kind)
+
+    def update_centroid(self, t, z, sigma_theta) -> UpdateResult:
+        """Fuse one centroid-camera image z = [−r̂ (3), R/r] (Hill frame) taken at t [s] with
+        R = σ_θ² I₄ (Takahashi 2022 Eqs. 5.1-5.5). Non-finite values or σ_θ <= 0 (e.g. an
+        image in which the body overfilled the field of view) are "invalid", a time before
+        the filter time "stale"; neither touches the state."""
+        if CENTROID not in self.stats.accepted or self.body_radius_m is None:
+            raise ValueError("HillFilter: built without the centroid kind or a body radius")
+        z = np.asarray(z, float)
+        s = float(sigma_theta) if sigma_theta is not None else math.nan
+        if not (z.shape == (4,) and np.all(np.isfinite(z)) and math.isfinite(t)
+                and s > 0.0 and math.isfinite(s)):
+            return self._reject(4, "invalid", CENTROID)
+        if t < self._t:
+            return self._reject(4, "stale", CENTROID)
+        self.predict_to(t)
+        model = CentroidCameraModel(WIDE_CAMERA, position_index=0, radius_index=None,
+                                    state_dim=6, radius_m=self.body_radius_m)
+        return self._fuse(CENTROID, z, model, np.eye(4) * s * s)
 
     def update_range_angles(self, t, z, sigma=None) -> UpdateResult:
         """Fuse one [range m, azimuth rad, elevation rad] sample (Hill frame) taken at t [s].
@@ -218,30 +265,21 @@ class HillFilter:
             return self._reject(3, "stale")
         self.predict_to(t)
         model = RangeAnglesModel(self.ellipsoid, self.spin_rate, t, self.spin_angle0)
-        R = np.diag([rs * rs, as_ * as_, as_ * as_])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            res = self.estimator.update(z, model, R, self.gate_probability)
-        self.last_innovation, self.last_S = res.innovation, res.S
-        if res.accepted:
-            self.stats.accepted[RANGE_ANGLES] += 1
-            self.stats.consecutive_gated = 0
-            return UpdateResult(True, res.nis, res.dof, "ok")
-        if res.reason == "gated":
-            self.stats.gated[RANGE_ANGLES] += 1
-            self.stats.consecutive_gated += 1
-            return UpdateResult(False, res.nis, res.dof, "gated")
-        return self._reject(res.dof, "invalid")
+        return self._fuse(RANGE_ANGLES, z, model, np.diag([rs * rs, as_ * as_, as_ * as_]))
 
     def process_batch(self, measurements: Sequence[Measurement]):
         """Fuse a frame's measurements in time order (ties by kind); [(Measurement, UpdateResult)].
 
-        Only :data:`RANGE_ANGLES` measurements are accepted here; any other kind (a
-        body-fixed lidar or navcam sample) raises ValueError.
+        Only :data:`RANGE_ANGLES` and :data:`CENTROID` measurements are accepted here; any
+        other kind (a body-fixed lidar or navcam sample) raises ValueError.
         """
         out = []
         for m in sorted(measurements, key=lambda m: (m.t, m.sensor)):
+            if m.sensor == CENTROID:
+                out.append((m, self.update_centroid(m.t, m.value, m.sigma)))
+                continue
             if m.sensor != RANGE_ANGLES:
                 raise ValueError(f"HillFilter: measurement kind {m.sensor!r} is not supported in "
-                                 f"the Hill frame (only {RANGE_ANGLES!r})")
+                                 f"the Hill frame (only {RANGE_ANGLES!r}, {CENTROID!r})")
             out.append((m, self.update_range_angles(m.t, m.value, m.sigma)))
         return out

@@ -7,13 +7,14 @@ per-update NIS and cumulative accepted / rejected counts. The estimator itself i
 gnc_nodes.flight.frame_navigation.FrameNavigator (also used by the offline replay); its
 ``filter_type`` parameter selects EKF, UKF, EHF or UHF, and every NavigatorConfig field is a
 parameter of this node. With ``body.frame: hill`` the state is the Hill-frame position and
-velocity, estimated from the feature camera's range and angles (sensors ``[feature_camera]``).
+velocity, estimated from the feature camera's range and angles (sensors ``[feature_camera]``)
+or the centroid camera's direction and apparent size (``[centroid_camera]``).
 See docs/nodes.md.
 """
 from __future__ import annotations
 
-from gnc_msgs.msg import (AltimeterRangeArray, NavEstimate, OpticalObservationArray,
-                          RangeAnglesArray, ThrustCommand)
+from gnc_msgs.msg import (AltimeterRangeArray, CentroidObservationArray, NavEstimate,
+                          OpticalObservationArray, RangeAnglesArray, ThrustCommand)
 from gnc_nodes.flight.frame_navigation import (STATE_NAMES, FrameEstimate, FrameNavigator,
                                                NavigatorConfig)
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
@@ -23,6 +24,7 @@ SENSOR_TOPICS = {  # sensor name -> (message type, topic relative to the namespa
     "lidar": (AltimeterRangeArray, "lidar/ranges"),
     "navcam": (OpticalObservationArray, "navcam/observations"),
     "feature_camera": (RangeAnglesArray, "feature_camera/measurements"),
+    "centroid_camera": (CentroidObservationArray, "centroid_camera/observations"),
 }
 
 

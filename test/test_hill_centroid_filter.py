@@ -1,0 +1,74 @@
+"""HillFilter with the centroid camera (Takahashi 2022 §5.1) and the sensor wiring of nav_filter.
+
+z = [−r̂, R/r] through CentroidCameraModel on the 6-state with R known; R = σ_θ² I₄ from each
+message; invalid images (NaN, the body overfilling the field of view) counted, not fused.
+"""
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from gnc_nodes.flight.frame_navigation import (FRAME_SENSORS, SENSOR_KINDS, FrameNavigator,
+                                               NavigatorConfig, measurements_from_batch)
+from gnc_nodes.flight.hill_filters import CENTROID
+from gnc_nodes.models.body import make_body
+from gnc_nodes.models.centroid_camera import WIDE_CAMERA, CentroidCameraModel
+
+
+def _body():
+    return make_body("point_mass", gm_m3_s2=5.2, semi_axes_m=(246.0,) * 3, spin_period_s=15444.0,
+                     frame="hill", orbit="bennu", srp_accel_1au_m_s2=1.01333e-7)
+
+
+def _batch(samples):
+    return SimpleNamespace(samples=samples)
+
+
+def _obs(t, z, sigma, valid=True):
+    v = lambda a: SimpleNamespace(x=a[0], y=a[1], z=a[2])       # noqa: E731
+    return SimpleNamespace(time_s=t, direction=v(z[:3]), apparent_size=z[3], valid=valid,
+                           sigma_theta=sigma)
+
+
+def test_centroid_camera_is_a_hill_sensor():
+    assert SENSOR_KINDS["centroid_camera"] == CENTROID
+    assert "centroid_camera" in FRAME_SENSORS["hill"]
+    assert "centroid_camera" not in FRAME_SENSORS["body_fixed"]
+
+
+@pytest.mark.parametrize("filter_type", ["ekf", "ukf"])
+def test_centroid_images_converge_consistently(filter_type):
+    """12 images a day for 4 days of free drift from −10 km: the position error shrinks from
+    the 300-m prior and stays inside 3σ; one invalid image is counted, not fused."""
+    body = _body()
+    dyn = body.hill_dynamics
+    x_true = np.array([-10000.0, 144.0, -76.4, -1.08e-2, -1.55e-3, -5.39e-5])
+    sigma0 = np.array([300.0, 300.0, 300.0, 1e-3, 1e-3, 1e-3])
+    rng = np.random.default_rng(1)
+    config = NavigatorConfig(filter_type=filter_type, sensors=["centroid_camera"],
+                             accel_noise_psd=1e-14,
+                             initial_state=(x_true + sigma0 * rng.standard_normal(6)).tolist(),
+                             initial_sigma=sigma0.tolist())
+    nav = FrameNavigator(config, body)
+    model = CentroidCameraModel(WIDE_CAMERA, 1000.0, position_index=0, radius_index=None,
+                                state_dim=6, radius_m=body.mean_radius_m)
+    t, dt, x = 0.0, 7200.0, x_true.copy()
+    for k in range(48):
+        x = dyn.propagate(x, t, t + dt)
+        t += dt
+        z = model.simulate(x, rng)
+        obs = [_obs(t, z, model.sigma_theta(x), valid=k != 5)]
+        if k == 5:
+            obs[0].direction.x = math.nan
+        ms = measurements_from_batch(CENTROID, _batch(obs))
+        est = nav.process_measurements(k + 1, t - dt, t, None, ms)
+        err = est.x - x
+        assert np.all(np.abs(err) <= 3.0 * np.sqrt(np.diag(est.P)) + 1e-12), (k, err)
+    assert nav.counts() == {CENTROID: (47, 0, 1)}
+    assert np.linalg.norm(err[:3]) < 0.5 * np.linalg.norm(sigma0[:3])
+    # lateral (y, z) much better known than the range (x): σ_θ r = 10 m vs r σ_θ / (R/r)
+    sd = np.sqrt(np.diag(est.P))
+    assert sd[1] < sd[0] and sd[2] < sd[0]
