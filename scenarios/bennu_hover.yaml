@@ -1,0 +1,60 @@
+# Home-position hovering at 101955 Bennu in the Hill frame (Takahashi 2022 Ch. 6; notes
+# takahashi_2022_autonomous_exploration.md §1, §2.1, §5.5 E2, §6): the spacecraft holds
+# x = -10 km sunward by 2-day TPBVP transfers (the thesis's hover burn period), navigating with
+# the centroid camera (direction to the centroid + apparent size R/r, one image every 2 h,
+# 60 deg / 1000 px: the thesis's close-hovering camera; at 10 km the 6 deg camera would fit too,
+# its limit is 19.08 R = 4.7 km, check A10). Start and prior: E2 (Tab. 6.4 position / velocity).
+#
+# Fidelity (a first, simpler split than the thesis's): truth, filter and guidance all fly
+# the same body model: the 4x4 spherical harmonics of the constant-density 1474-face shape
+# (thesis truth: 5x5) spinning about the Hill +z (the real pole is 177 deg from the orbit
+# normal: nearly retrograde, the sign of the spin is ignored), solar tide and the far-field
+# cannonball SRP of the Ch. 6 spacecraft (M/A 63 kg/m^2, rho 0.4) along +x scaled by
+# (1 AU / r)^2. At 10 km the exact cannonball direction differs from +x by 10 km / 1 AU.
+# No box-wing SRP, no C_SRP / mu / R estimation, no dv_meter in the filter, no image requests
+# around burns (tau - 2 dt, ...).
+name: bennu_hover
+description: Bennu, hover at the -10 km home position by 2-day TPBVP transfers, centroid camera, UKF
+seed: 6
+duration_s: 864000.0           # 10 days
+frame_length_s: 1800.0         # 30 min; images every 4 frames
+spacecraft: sc1
+frame_id: bennu_hill
+body:
+  name: bennu
+  model: polyhedron
+  shape_file: ../../shared/data/shapes/bennu_1474.obj
+  density_kg_m3: 1249.4        # mu / (G 4/3 pi 246^3), only used if gm_m3_s2 = 0
+  gm_m3_s2: 5.2                # Tab. 6.1
+  harmonic_degree: 4
+  spin_period_s: 15444.0       # 4.29 h
+  frame: hill
+  orbit: bennu                 # A = 1.126 AU, E = 0.2, perihelion at t = 0 (Tab. 6.1)
+  srp_accel_1au_m_s2: 1.01333e-7   # P0 (1 + 0.4) / 63 kg/m^2 (small_bodies.BENNU.spacecraft)
+initial_state:                 # E2 start (notes §5.5): r0 = [-10.0, 0.144, -0.0764] km
+  offset_m: [0.0, 144.0, -76.4]
+  velocity_m_s: [-1.08e-2, -1.55e-3, -5.39e-5]
+score_after_s: 172800.0        # after the first transfer
+nodes:
+  truth_sim:
+    thrust.magnitude_sigma: 0.001
+    thrust.pointing_sigma_rad: 0.001
+    escape_radius_m: 50000.0
+  centroid_camera:
+    image_interval_s: 7200.0   # 2 h (§6.1.2)
+    fov_deg: 60.0
+    pixels: 1000
+    r_ref_m: 1000.0
+  nav_filter:
+    filter_type: ukf
+    sensors: [centroid_camera]
+    accel_noise_psd: 1.0e-13
+    gate_sigma: 5.0
+    # Tab. 6.4: sigma_rx 31.6 m, sigma_ry,rz 1 m, sigma_vx 0.141 mm/s, sigma_vy,vz 0.2 mm/s (cm/s reading)
+    initial_sigma: [31.6, 1.0, 1.0, 1.41e-4, 2.0e-4, 2.0e-4]
+  guidance:
+    mode: tpbvp_hover
+    hover_point_m: [-10000.0, 0.0, 0.0]
+    burn_interval_s: 172800.0  # 2-day transfers (96 frames)
+    burn_duration_s: 60.0
+  recorder: {}

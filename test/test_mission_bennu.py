@@ -1,0 +1,85 @@
+"""Mission: Takahashi (2022) Ch. 6 home-position hovering at Bennu, through the node graph.
+
+scenarios/bennu_hover.yaml (issue #6): 10 days in Bennu's Hill frame at x = −10 km sunward
+(notes ``takahashi_2022_autonomous_exploration.md`` §5.5 E2 start and Tab. 6.4 prior); truth
+= 4×4 spherical harmonics of the 1474-face constant-density shape spinning about Hill +z,
+solar tide and the Ch. 6 spacecraft's cannonball SRP; centroid_camera (direction + apparent
+size, 60°/1000 px, every 2 h); nav_filter = UKF in the Hill frame; guidance = tpbvp_hover with
+2-day transfers (60-s burns, 0.1 % / 1 mrad execution errors). ≈30 s wall.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import fly_scenario, shape_path
+
+pytestmark = [pytest.mark.ros, pytest.mark.mission]
+
+HOME = np.array([-10000.0, 0.0, 0.0])
+DAY = 86400.0
+
+
+@pytest.fixture(scope="module")
+def bennu(tmp_path_factory):
+    shape_path("bennu_1474.obj")             # skip cleanly without the shared shape model
+    return fly_scenario("bennu_hover", tmp_path_factory, wall_timeout_s=300)
+
+
+def test_runs_ten_days_with_the_centroid_camera(bennu):
+    _, summary, run = bennu
+    assert summary["run_ok"], summary["failures"]
+    assert summary["sim_duration_s"] == pytest.approx(10 * DAY)
+    assert not summary["impact"] and not summary["escape"]
+    assert run.estimates.filter_type == "ukf" and len(run.estimates) == 481
+    counts = summary["measurements"]["per_sensor"]["centroid"]
+    assert counts["accepted"] == 121 and counts["rejected_invalid"] == 0   # 1 + 12/day × 10
+    np.testing.assert_allclose(run.thrust.burn_start, np.array([2, 4, 6, 8]) * DAY, atol=1e-6)
+
+
+def test_stays_near_home_and_pays_the_continuous_hovering_cost(bennu):
+    """After the first transfer (t ≥ 2 d) the truth stays within 800 m of home: a 2-day
+    ballistic arc under |a| = 1.75e-7 m/s² bulges a T²/8 = 650 m sunward (measured max
+    725 m); at each later arrival (4, 6, 8, 10 d) it is within 150 m (measured 31-78 m:
+    the UKF's ≈40-m position error, mostly along the line of sight, plus execution errors).
+    ΔV per day of the transfers after the first (4, 6, 8 d: 6 days of hovering) within 25 %
+    of the continuous hovering cost |a(r_h)| × 1 day, mean over the run (Takahashi §2.4.3;
+    15.1 mm/s/day, measured −7 %)."""
+    from gnc_nodes.models.body import make_body
+    _, summary, run = bennu
+    tr = run.truth
+    d = np.linalg.norm(tr.r - HOME, axis=1)
+    assert d[tr.t >= 2 * DAY].max() < 800.0
+    for day in (4, 6, 8, 10):
+        k = int(np.argmin(np.abs(tr.t - day * DAY)))
+        assert d[k] < 150.0, (day, tr.r[k] - HOME)
+    body = make_body("polyhedron", shape_file=str(shape_path("bennu_1474.obj")), gm_m3_s2=5.2,
+                     spin_period_s=15444.0, frame="hill", orbit="bennu",
+                     srp_accel_1au_m_s2=1.01333e-7)
+    accel = np.mean([np.linalg.norm(body.hill_dynamics.acceleration(
+        t, np.concatenate([HOME, np.zeros(3)])[None])[0]) for t in np.linspace(0, 10 * DAY, 81)])
+    k4 = int(np.argmin(np.abs(tr.t - 4 * DAY)))
+    dv_per_day = (tr.delta_v[-1] - tr.delta_v[k4 - 1]) / 6.0
+    assert dv_per_day == pytest.approx(accel * DAY, rel=0.25)
+    assert summary["delta_v"]["n_burns"] == 4
+
+
+def test_navigation_errors_inside_three_sigma(bennu):
+    """Scored after the first transfer: ≥ 90 % of the error samples inside ±3σ (measured
+    100 %), position RMS < 150 m (measured 40 m, the range direction x worst: one 60° image
+    gives ≈430 m in range but 10 m across), velocity RMS < 1 mm/s (measured 0.16 mm/s)."""
+    _, summary, _ = bennu
+    assert summary["fraction_inside_3sigma"] >= 0.9
+    assert summary["position_error_rms_m"] < 150.0
+    assert summary["velocity_error_rms_m_s"] < 1e-3
+
+
+def test_offline_replay_reproduces_the_recorded_estimates(bennu):
+    """gnc tune's path over the Bennu bag: the same FrameNavigator gives the node's estimates."""
+    from gnc_nodes.replay import load_replay_inputs, offline_replay, recorded_filter_config
+    run_dir, _, _ = bennu
+    inputs = load_replay_inputs(run_dir)
+    config, body = recorded_filter_config(run_dir)
+    result = offline_replay(inputs, config, body)
+    assert np.array_equal(result.x, inputs.recorded.x)
+    assert np.array_equal(result.P, inputs.recorded.P)
