@@ -72,3 +72,26 @@ def test_centroid_images_converge_consistently(filter_type):
     # lateral (y, z) much better known than the range (x): σ_θ r = 10 m vs r σ_θ / (R/r)
     sd = np.sqrt(np.diag(est.P))
     assert sd[1] < sd[0] and sd[2] < sd[0]
+
+
+def test_scenario_rules_for_the_hill_sensors():
+    """bennu_hover validates; the Hill-frame filter takes a subset of {feature_camera,
+    centroid_camera}; feature_camera's range model needs an ellipsoid; centroid_camera needs
+    the Hill frame."""
+    from conftest import SCENARIOS, shape_path
+    from gnc_nodes.scenario import ScenarioError, load_scenario
+    shape_path("bennu_1474.obj")
+    path = SCENARIOS / "bennu_hover.yaml"
+    s, _ = load_scenario(path)
+    assert s.nodes.nav_filter.sensors == ["centroid_camera"] and s.body.harmonic_degree == 4
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path, ["nav_filter.sensors=[centroid_camera, feature_camera]",
+                             "nodes.feature_camera={}"])
+    assert any("feature_camera needs an ellipsoid body" in p for p in exc.value.problems)
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path, ["nav_filter.sensors=[navcam]", "nodes.navcam={}"])
+    assert any("expected a subset of ['feature_camera', 'centroid_camera']" in p
+               for p in exc.value.problems)
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path, ["body.harmonic_degree=0"])
+    assert any(p.startswith("body.harmonic_degree") for p in exc.value.problems)
