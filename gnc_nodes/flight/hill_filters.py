@@ -42,35 +42,20 @@ from typing import Sequence
 import numpy as np
 
 from gnc_nodes.estimation import make_estimator, snc_q
-from gnc_nodes.flight.hover_ekf import Measurement, UpdateResult
-from gnc_nodes.flight.hover_filters import gate_probability
+from gnc_nodes.flight.hover_ekf import FilterStats, Measurement, UpdateResult
+from gnc_nodes.flight.hover_filters import LibraryFilter, gate_probability
 from gnc_nodes.models.centroid_camera import WIDE_CAMERA, CentroidCameraModel
 from gnc_nodes.models.feature_camera import RangeAnglesModel
 from gnc_nodes.models.hill import ConstantAcceleration
 from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
-__all__ = ["RANGE_ANGLES", "CENTROID", "HillFilterStats", "ThrustedHillDynamics", "HillFilter"]
+__all__ = ["RANGE_ANGLES", "CENTROID", "ThrustedHillDynamics", "HillFilter"]
 
 #: measurement kind of the feature camera + LIDAR: value [range m, azimuth rad, elevation rad]
 #: (3,), sigma (range_sigma_m, angle_sigma_rad)
 RANGE_ANGLES = "range_angles"
 #: measurement kind of the centroid camera: value [−r̂ (3), R/r] (4,), sigma σ_θ [rad]
 CENTROID = "centroid"
-
-
-class HillFilterStats:
-    """Counters per measurement kind, as :class:`~gnc_nodes.flight.hover_ekf.FilterStats`:
-    accepted, gated (NIS above the gate), invalid (NaN, bad sigma, stale, S not positive definite)."""
-
-    def __init__(self, kinds=(RANGE_ANGLES,)):
-        self.accepted = {k: 0 for k in kinds}
-        self.gated = {k: 0 for k in kinds}
-        self.invalid = {k: 0 for k in kinds}
-        self.consecutive_gated = 0
-
-    def as_dict(self):
-        return {"accepted": dict(self.accepted), "gated": dict(self.gated),
-                "invalid": dict(self.invalid), "consecutive_gated": self.consecutive_gated}
 
 
 class ThrustedHillDynamics:
@@ -122,7 +107,7 @@ class ThrustedHillDynamics:
         return x, phi
 
 
-class HillFilter:
+class HillFilter(LibraryFilter):
     """A :mod:`gnc_nodes.estimation` estimator on the Hill-frame state with HoverFilter's interface.
 
     filter_type: "ekf", "ukf", "ehf" or "uhf"; dynamics: the body's uncontrolled
@@ -166,29 +151,11 @@ class HillFilter:
         self.gate_probability = gate_probability(gate_sigma)
         self._t = float(t0)
         self.frame = (self._t, self._t)
-        self.stats = HillFilterStats(tuple(kinds))
+        self.stats = FilterStats(tuple(kinds))
         if body_radius_m is None and hasattr(ellipsoid, "volume"):
             body_radius_m = (3.0 * ellipsoid.volume / (4.0 * math.pi)) ** (1.0 / 3.0)
         self.body_radius_m = None if body_radius_m is None else float(body_radius_m)
-        self.last_innovation = None
-        self.last_S = None
         self.dynamics = ThrustedHillDynamics(dynamics)
-
-    # ------------------------------------------------------------------ state access
-    @property
-    def x(self):
-        """State estimate (6,) [m, m/s], Hill frame, at time ``t`` (copy)."""
-        return self.estimator.x.copy()
-
-    @property
-    def P(self):
-        """State covariance (6, 6) at time ``t`` (copy)."""
-        return self.estimator.P.copy()
-
-    @property
-    def t(self):
-        """Filter time [s]."""
-        return self._t
 
     # ------------------------------------------------------------------ time update
     def begin_frame(self, t_start, t_end, open_loop_acc, burns: Sequence[Burn] = ()):
@@ -204,32 +171,7 @@ class HillFilter:
         """SNC Q (6, 6) of the white acceleration over [t0, t1] (continuous model)."""
         return snc_q(t1 - t0, self.accel_sigma, 3, "continuous")
 
-    def predict_to(self, t):
-        """Propagate the estimator to time t [s] (no-op if t <= current time)."""
-        if t <= self._t:
-            return
-        self.estimator.predict(self.dynamics, self._t, t, self.process_noise(self._t, t))
-        self._t = float(t)
-
     # ------------------------------------------------------------------ measurement update
-    def _reject(self, dof, reason, kind=RANGE_ANGLES):
-        self.stats.invalid[kind] += 1
-        return UpdateResult(False, np.nan, dof, reason)
-
-    def _fuse(self, kind, z, model, R) -> UpdateResult:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            res = self.estimator.update(z, model, R, self.gate_probability)
-        self.last_innovation, self.last_S = res.innovation, res.S
-        if res.accepted:
-            self.stats.accepted[kind] += 1
-            self.stats.consecutive_gated = 0
-            return UpdateResult(True, res.nis, res.dof, "ok")
-        if res.reason == "gated":
-            self.stats.gated[kind] += 1
-            self.stats.consecutive_gated += 1
-            return UpdateResult(False, res.nis, res.dof, "gated")
-        return self._reject(res.dof, "invalid", kind)
-
     def update_centroid(self, t, z, sigma_theta) -> UpdateResult:
         """Fuse one centroid-camera image z = [−r̂ (3), R/r] (Hill frame) taken at t [s] with
         R = σ_θ² I₄ (Takahashi 2022 Eqs. 5.1-5.5). Non-finite values or σ_θ <= 0 (e.g. an
@@ -241,13 +183,13 @@ class HillFilter:
         s = float(sigma_theta) if sigma_theta is not None else math.nan
         if not (z.shape == (4,) and np.all(np.isfinite(z)) and math.isfinite(t)
                 and s > 0.0 and math.isfinite(s)):
-            return self._reject(4, "invalid", CENTROID)
+            return self._reject(CENTROID, 4, "invalid")
         if t < self._t:
-            return self._reject(4, "stale", CENTROID)
+            return self._reject(CENTROID, 4, "stale")
         self.predict_to(t)
         model = CentroidCameraModel(WIDE_CAMERA, position_index=0, radius_index=None,
                                     state_dim=6, radius_m=self.body_radius_m)
-        return self._fuse(CENTROID, z, model, np.eye(4) * s * s)
+        return self._update(CENTROID, z, model, np.eye(4) * s * s)
 
     def update_range_angles(self, t, z, sigma=None) -> UpdateResult:
         """Fuse one [range m, azimuth rad, elevation rad] sample (Hill frame) taken at t [s].
@@ -260,12 +202,12 @@ class HillFilter:
         z = np.asarray(z, float)
         if not (z.shape == (3,) and np.all(np.isfinite(z)) and math.isfinite(t)
                 and rs > 0.0 and as_ > 0.0 and math.isfinite(rs) and math.isfinite(as_)):
-            return self._reject(3, "invalid")
+            return self._reject(RANGE_ANGLES, 3, "invalid")
         if t < self._t:
-            return self._reject(3, "stale")
+            return self._reject(RANGE_ANGLES, 3, "stale")
         self.predict_to(t)
         model = RangeAnglesModel(self.ellipsoid, self.spin_rate, t, self.spin_angle0)
-        return self._fuse(RANGE_ANGLES, z, model, np.diag([rs * rs, as_ * as_, as_ * as_]))
+        return self._update(RANGE_ANGLES, z, model, np.diag([rs * rs, as_ * as_, as_ * as_]))
 
     def process_batch(self, measurements: Sequence[Measurement]):
         """Fuse a frame's measurements in time order (ties by kind); [(Measurement, UpdateResult)].

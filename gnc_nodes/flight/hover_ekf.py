@@ -70,12 +70,14 @@ def gate_threshold(gate_sigma, dof):
 
 
 class FilterStats:
-    """Per-sensor counters: accepted, gated (NIS above the gate), invalid (NaN, miss, stale)."""
+    """Counters per measurement kind: accepted, gated (NIS above the gate), invalid (NaN, miss,
+    bad sigma, stale, S not positive definite). kinds: the hover filters' altimeter and optical
+    by default; the Hill-frame filter passes its own."""
 
-    def __init__(self):
-        self.accepted = {ALTIMETER: 0, OPTICAL: 0}
-        self.gated = {ALTIMETER: 0, OPTICAL: 0}
-        self.invalid = {ALTIMETER: 0, OPTICAL: 0}
+    def __init__(self, kinds=(ALTIMETER, OPTICAL)):
+        self.accepted = {k: 0 for k in kinds}
+        self.gated = {k: 0 for k in kinds}
+        self.invalid = {k: 0 for k in kinds}
         self.consecutive_gated = 0
 
     def as_dict(self):

@@ -157,7 +157,61 @@ class OpticalModel(MeasurementBase):
 
 
 # -------------------------------------------------------------------------------- filter
-class HoverFilter:
+class LibraryFilter:
+    """What the nav_filter filters built on :mod:`gnc_nodes.estimation` share: state access,
+    the time update through ``self.dynamics`` with ``self.process_noise(t0, t1)``, and one
+    measurement update with gating and the per-kind bookkeeping of ``self.stats``
+    (:class:`~gnc_nodes.flight.hover_ekf.FilterStats`). Subclasses set ``estimator``,
+    ``dynamics``, ``stats``, ``gate_probability`` and ``_t``.
+    """
+
+    last_innovation = None
+    last_S = None
+
+    @property
+    def x(self):
+        """State estimate (6,) [m, m/s] at time ``t`` (copy)."""
+        return self.estimator.x.copy()
+
+    @property
+    def P(self):
+        """State covariance (6, 6) at time ``t`` (copy)."""
+        return self.estimator.P.copy()
+
+    @property
+    def t(self):
+        """Filter time [s]."""
+        return self._t
+
+    def predict_to(self, t):
+        """Propagate the estimator to time t [s] (no-op if t <= current time)."""
+        if t <= self._t:
+            return
+        self.estimator.predict(self.dynamics, self._t, t, self.process_noise(self._t, t))
+        self._t = float(t)
+
+    def _reject(self, kind, dof, reason):
+        """Count a measurement of ``kind`` as invalid; the state is not touched."""
+        self.stats.invalid[kind] += 1
+        return UpdateResult(False, np.nan, dof, reason)
+
+    def _update(self, kind, z, model, R) -> UpdateResult:
+        """Gated update with measurement z, model and noise R (scalar variance or matrix)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            res = self.estimator.update(z, model, R, self.gate_probability)
+        self.last_innovation, self.last_S = res.innovation, res.S
+        if res.accepted:
+            self.stats.accepted[kind] += 1
+            self.stats.consecutive_gated = 0
+            return UpdateResult(True, res.nis, res.dof, "ok")
+        if res.reason == "gated":
+            self.stats.gated[kind] += 1
+            self.stats.consecutive_gated += 1
+            return UpdateResult(False, res.nis, res.dof, "gated")
+        return self._reject(kind, res.dof, "invalid")
+
+
+class HoverFilter(LibraryFilter):
     """A :mod:`gnc_nodes.estimation` estimator on x = [r; v] with HoverEKF's interface.
 
     filter_type: "ekf", "ukf", "ehf" or "uhf" (:func:`~gnc_nodes.estimation.make_estimator`);
@@ -187,26 +241,8 @@ class HoverFilter:
         self.stats = FilterStats()
         self.frame = (self._t, self._t)
         self._face_hint = None
-        self.last_innovation = None
-        self.last_S = None
         self.prop.linearize(self.estimator.x[:3])
         self.dynamics = FrameDynamics(self.prop, ThrustSchedule())
-
-    # ------------------------------------------------------------------ state access
-    @property
-    def x(self):
-        """State estimate (6,) [m, m/s] at time ``t`` (copy)."""
-        return self.estimator.x.copy()
-
-    @property
-    def P(self):
-        """State covariance (6, 6) at time ``t`` (copy)."""
-        return self.estimator.P.copy()
-
-    @property
-    def t(self):
-        """Filter time [s]."""
-        return self._t
 
     # ------------------------------------------------------------------ time update
     def begin_frame(self, t_start, t_end, open_loop_acc, burns: Sequence[Burn] = ()):
@@ -218,29 +254,12 @@ class HoverFilter:
         self.prop.linearize(self.estimator.x[:3])
         self.dynamics = FrameDynamics(self.prop, ThrustSchedule(open_loop_acc, burns))
 
-    def predict_to(self, t):
-        """Propagate the estimator to time t [s] (no-op if t <= current time)."""
-        if t <= self._t:
-            return
-        self.estimator.predict(self.dynamics, self._t, t, self.dynamics.process_noise(self._t, t))
-        self._t = float(t)
+    def process_noise(self, t0: float, t1: float) -> np.ndarray:
+        """Q (6, 6) of the frame's linearised model over [t0, t1]."""
+        return self.dynamics.process_noise(t0, t1)
 
     # ------------------------------------------------------------------ measurement update
-    _reject = HoverEKF._reject                  # count as invalid, same UpdateResult
     process_batch = HoverEKF.process_batch      # time order, ties by sensor name; dispatch
-
-    def _update(self, sensor, z, model, r_var):
-        res = self.estimator.update(z, model, r_var, self.gate_probability)
-        self.last_innovation, self.last_S = res.innovation, res.S
-        if res.accepted:
-            self.stats.accepted[sensor] += 1
-            self.stats.consecutive_gated = 0
-            return UpdateResult(True, res.nis, res.dof, "ok")
-        if res.reason == "gated":
-            self.stats.gated[sensor] += 1
-            self.stats.consecutive_gated += 1
-            return UpdateResult(False, res.nis, res.dof, "gated")
-        return self._reject(sensor, res.dof, "invalid")
 
     def update_altimeter(self, t, range_m, boresight, sigma=None) -> UpdateResult:
         """Fuse one altimeter range [m] at time t [s] along body-fixed unit boresight s_hat
