@@ -135,3 +135,16 @@ class NodeUnderTest:
         self._log.close()
         self.lease.release()
         return False
+
+
+def straight_line_segment(frame, t0, t1, r0, v0):
+    """TrajectorySegment of the uniform motion r(t) = r0 + v0 t over [t0, t1] (one knot when
+    t1 == t0, as truth_sim sends frame 0): the Hermite interpolant is then exact."""
+    from gnc_msgs.msg import TrajectorySegment
+    from gnc_nodes.nodes.params import to_float_array
+    times = [t0, t1] if t1 > t0 else [t0]
+    r = np.array([np.asarray(r0, float) + np.asarray(v0, float) * t for t in times])
+    return TrajectorySegment(frame=frame, spacecraft="sc1", time_s=to_float_array(times),
+                             position=to_float_array(r.ravel()),
+                             velocity=to_float_array(np.tile(np.asarray(v0, float), len(times))),
+                             acceleration=to_float_array(np.zeros(3 * len(times))))

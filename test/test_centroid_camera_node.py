@@ -13,12 +13,11 @@ import math
 import numpy as np
 import pytest
 
-from conftest import NodeUnderTest
+from conftest import NodeUnderTest, straight_line_segment
 from gnc_msgs.msg import CentroidObservationArray, Tick, TrajectorySegment
 from gnc_nodes import graph
 from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel, angular_sigma_rad
 from gnc_nodes.nodes.lockstep import node_seed
-from gnc_nodes.nodes.params import to_float_array
 
 pytestmark = pytest.mark.ros
 
@@ -37,15 +36,6 @@ def _camera(tmp_path, params):
                          {"seed": SEED, "frame_id": "bennu_hill", **params})
 
 
-def _segment(frame, t0, t1):
-    times = [t0, t1] if t1 > t0 else [t0]
-    r = np.array([R0 + V0 * t for t in times])
-    return TrajectorySegment(frame=frame, spacecraft="sc1", time_s=to_float_array(times),
-                             position=to_float_array(r.ravel()),
-                             velocity=to_float_array(np.tile(V0, len(times))),
-                             acceleration=to_float_array(np.zeros(3 * len(times))))
-
-
 def test_centroid_camera_publishes_the_model_images(tmp_path):
     with _camera(tmp_path, {**BODY, **CAMERA}) as cam:
         got = cam.subscribe(CentroidObservationArray, "/sc1/centroid_camera/observations")
@@ -54,7 +44,7 @@ def test_centroid_camera_publishes_the_model_images(tmp_path):
         cam.wait_ready(pub_tick, pub_seg)
         frames = [(0, 0.0, 0.0), (1, 0.0, 1500.0), (2, 1500.0, 1800.0)]
         for k, t0, t1 in frames:
-            pub_seg.publish(_segment(k, t0, t1))
+            pub_seg.publish(straight_line_segment(k, t0, t1, R0, V0))
             pub_tick.publish(Tick(frame=k, t_start_s=t0, t_end_s=t1, final=k == len(frames) - 1))
         cam.spin_until(lambda: len(got) == 3 and len(cam.acks) == 3)
         assert cam.exit_code() == 0, cam.log()
