@@ -57,6 +57,8 @@ AU_M = 1.495978707e11
 #: value the Kepler period from a = 0.9224 AU is 323.56 d (IAU GM gives 323.58 d; notes,
 #: "Implementation cautions").
 MU_SUN_VETRISANO_M3S2 = 1.3272448769e20
+#: IAU solar GM [m³/s²] (Takahashi prints none; the notes' §1.6 checks use this value).
+MU_SUN_IAU_M3S2 = 1.32712440018e20
 #: Vetrisano's G (notes §0: 6.67259e-20 km³/(kg s²)) [m³/(kg s²)].
 G_VETRISANO_SI = 6.67259e-11
 #: Solar radiation pressure at 1 AU, S_srp = P_1AU / c (notes §0) [N/m²].
@@ -580,7 +582,7 @@ class _HillOrbits(dict):
 #: Apophis (Table 11) and Takahashi's Bennu (Tab. 6.1, epoch at perihelion).
 HILL_ORBITS = _HillOrbits(apophis=APOPHIS)
 #: Solar GM of each orbit's source (Vetrisano's printed value; IAU for the Takahashi sets).
-_ORBIT_MU_SUN = {"bennu": 1.32712440018e20}
+_ORBIT_MU_SUN = {"bennu": MU_SUN_IAU_M3S2}
 
 
 def hill_dynamics_for_body(orbit, mu_m3s2, semi_axes_m, spin_rate_rad_s, srp_accel_1au_m_s2=0.0,

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gnc_nodes.models.harmonics import BodyFixedGravity, SphericalHarmonicGravity
-from gnc_nodes.models.hill import (AU_M, AsteroidParameters, HillFrameDynamics, KeplerOrbit,
-                                   PointMassGravity, SolarTide)
+from gnc_nodes.models.hill import (AU_M, MU_SUN_IAU_M3S2, AsteroidParameters, HillFrameDynamics,
+                                   KeplerOrbit, PointMassGravity, SolarTide)
 from gnc_nodes.models.shape import Polyhedron
 from gnc_nodes.models.srp import (REFLECTIVITY_TAKAHASHI, BoxWingSRP, CannonballSRP,
                                   asteroid_pointing_attitude, cannonball_acceleration_1au)
@@ -36,8 +36,6 @@ __all__ = ["MU_SUN_IAU_M3S2", "G_CODATA_2018", "sphere_mu", "SpacecraftSRP",
            "SmallBodyParameters", "BENNU", "BENNU_CH3", "TCO_2006_RH120",
            "bennu_gravity_field", "bennu_truth_dynamics", "bennu_filter_dynamics"]
 
-#: Solar GM [m³/s²] (IAU; Takahashi prints none, notes §1.6 uses this value).
-MU_SUN_IAU_M3S2 = 1.32712440018e20
 #: Newtonian constant of gravitation, CODATA 2018 [m³/(kg s²)] (notes §1.6 checks use 6.674e-11).
 G_CODATA_2018 = 6.67430e-11
 
