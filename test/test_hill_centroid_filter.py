@@ -1,7 +1,7 @@
 """HillFilter with the centroid camera (Takahashi 2022 §5.1) and the sensor wiring of nav_filter.
 
-z = [−r̂, R/r] through CentroidCameraModel on the 6-state with R known; R = σ_θ² I₄ from each
-message; invalid images (NaN, the body overfilling the field of view) counted, not fused.
+z = [−r̂, R/r] on the 6-state with R known, fused in the 3-dof tangent form (σ_θ from each
+message); invalid images (NaN, the body overfilling the field of view) counted, not fused.
 """
 from __future__ import annotations
 
@@ -95,3 +95,35 @@ def test_scenario_rules_for_the_hill_sensors():
     with pytest.raises(ScenarioError) as exc:
         load_scenario(path, ["body.harmonic_degree=0"])
     assert any(p.startswith("body.harmonic_degree") for p in exc.value.problems)
+
+
+def test_tangent_form_equals_the_thesis_four_vector_update_to_first_order():
+    """The 3-dof update the filter uses (CentroidTangentModel: two log-map angles + size,
+    R = σ_θ² I₃) against the thesis's 4-vector form (CentroidCameraModel, R = σ_θ² I₄): the
+    EKF posterior covariances agree to 1e-9 relative (the 4-vector Jacobian has no component
+    along r̂, so that residual gets no gain), the means to 1e-4 of the prior σ (the two residual
+    forms differ at second order in the prior's direction error, (30 m / 10 km)² ≈ 1e-5;
+    measured ≤ 1.3e-5), and the 3-dof NIS over 2000 simulated images has mean 3
+    (χ² with 3 dof: ±4 standard errors, √(6/2000) each)."""
+    from gnc_nodes.estimation.filters import EKF
+    from gnc_nodes.flight.hill_filters import CentroidTangentModel
+    from gnc_nodes.models.measurements import optical_direction
+    rng = np.random.default_rng(7)
+    x_true = np.array([-10000.0, 144.0, -76.4, 0.0, 0.0, 0.0])
+    P0 = np.diag([30.0, 30.0, 30.0, 1e-3, 1e-3, 1e-3]) ** 2
+    four = CentroidCameraModel(WIDE_CAMERA, position_index=0, radius_index=None, state_dim=6,
+                               radius_m=246.0)
+    sigma = four.sigma_theta(x_true)
+    nis = []
+    for k in range(2000):
+        x0 = x_true + np.sqrt(np.diag(P0)) * rng.standard_normal(6)
+        z = four.simulate(x_true, rng)
+        tangent = CentroidTangentModel(optical_direction(x0[:3]), 246.0)
+        a, b = EKF(x0, P0), EKF(x0, P0)
+        res = a.update(tangent.coordinates(z), tangent, np.eye(3) * sigma**2)
+        b.update(z, four, np.eye(4) * sigma**2)
+        nis.append(res.nis)
+        if k < 20:
+            np.testing.assert_allclose(a.P, b.P, rtol=1e-9, atol=1e-9 * np.abs(b.P).max())
+            assert np.all(np.abs(a.x - b.x) < 1e-4 * np.sqrt(np.diag(P0)))
+    assert abs(np.mean(nis) - 3.0) < 4.0 * math.sqrt(6.0 / 2000)

@@ -21,10 +21,12 @@ filter behind the interface :class:`~gnc_nodes.flight.frame_navigation.FrameNavi
   the centre of mass, range to the rotating ellipsoid along that line; the centroid offset
   and the sensor biases are unmodelled, as in the thesis), R = diag(σ_r², σ_a², σ_a²) from the
   sigmas each sample advertises; or (kind :data:`CENTROID`, Takahashi 2022 §5.1) the
-  centroid camera's z = [−r̂ (3), R/r] with
-  :class:`~gnc_nodes.models.centroid_camera.CentroidCameraModel` on the 6-state (R the known
-  body radius ``body_radius_m``), R = σ_θ² I₄ (the thesis form; its NIS has 3 effective
-  degrees of freedom, gated here at dof 4);
+  centroid camera's z = [−r̂ (3), R/r] (R the known body radius ``body_radius_m``). The
+  thesis's 4-vector form (R = σ_θ² I₄) has a rank-2 direction, so its NIS has 3, not 4,
+  degrees of freedom; the update uses the full-rank 3-dof form instead
+  (:class:`CentroidTangentModel`: the direction's two log-map angles about the predicted
+  one, as the hover optical update, and the size R/r; R = σ_θ² I₃), which equals the
+  4-vector Kalman update to first order and makes the NIS gate and statistics exact;
 * estimator: any of :func:`gnc_nodes.estimation.make_estimator` ("ekf", "ukf", "ehf", "uhf"),
   χ² innovation gate at the probability of a two-sided ``gate_sigma``-σ interval (as the
   hovering filters), invalid (NaN, non-positive sigma, innovation covariance not positive
@@ -43,13 +45,15 @@ import numpy as np
 
 from gnc_nodes.estimation import make_estimator, snc_q
 from gnc_nodes.flight.hover_ekf import FilterStats, Measurement, UpdateResult
-from gnc_nodes.flight.hover_filters import LibraryFilter, gate_probability
-from gnc_nodes.models.centroid_camera import WIDE_CAMERA, CentroidCameraModel
+from gnc_nodes.flight.hover_filters import LibraryFilter, OpticalModel, gate_probability
+from gnc_nodes.estimation.models import MeasurementBase
+from gnc_nodes.models.measurements import optical_direction
 from gnc_nodes.models.feature_camera import RangeAnglesModel
 from gnc_nodes.models.hill import ConstantAcceleration
 from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
-__all__ = ["RANGE_ANGLES", "CENTROID", "ThrustedHillDynamics", "HillFilter"]
+__all__ = ["RANGE_ANGLES", "CENTROID", "ThrustedHillDynamics", "CentroidTangentModel",
+           "HillFilter"]
 
 #: measurement kind of the feature camera + LIDAR: value [range m, azimuth rad, elevation rad]
 #: (3,), sigma (range_sigma_m, angle_sigma_rad)
@@ -105,6 +109,38 @@ class ThrustedHillDynamics:
             x, phi_piece = dyn.propagate_stm(x, ta, tb)
             phi = phi_piece @ phi
         return x, phi
+
+
+class CentroidTangentModel(MeasurementBase):
+    """Centroid image as 3 coordinates: the log-map angles (2) of the spacecraft direction r̂
+    about a reference direction (:class:`~gnc_nodes.flight.hover_filters.OpticalModel`; the
+    camera's −r̂ flipped) and the apparent size R/|r| (Takahashi Eq. 5.1), on the 6-state
+    with R = ``radius_m`` known. ``coordinates(z)`` maps an image z = [−r̂ (3), R/r]."""
+
+    m = 3
+
+    def __init__(self, u_ref, radius_m):
+        self.direction = OpticalModel(u_ref)
+        self.radius = float(radius_m)
+
+    def coordinates(self, z) -> np.ndarray:
+        z = np.asarray(z, float)
+        return np.append(self.direction.coordinates(-z[:3] / np.linalg.norm(z[:3])), z[3])
+
+    def h(self, x):
+        x = np.asarray(x, float)
+        return np.append(self.direction.h(x), self.radius / np.linalg.norm(x[:3]))
+
+    def h_many(self, X):
+        return np.array([self.h(x) for x in np.asarray(X, float)]).reshape(-1, 3)
+
+    def jacobian(self, x):
+        r = np.asarray(x, float)[:3]
+        rn = float(np.linalg.norm(r))
+        J = np.zeros((3, 6))
+        J[:2] = self.direction.jacobian(x)
+        J[2, :3] = -self.radius * r / rn**3          # Eq. 5.3
+        return J
 
 
 class HillFilter(LibraryFilter):
@@ -173,8 +209,10 @@ class HillFilter(LibraryFilter):
 
     # ------------------------------------------------------------------ measurement update
     def update_centroid(self, t, z, sigma_theta) -> UpdateResult:
-        """Fuse one centroid-camera image z = [−r̂ (3), R/r] (Hill frame) taken at t [s] with
-        R = σ_θ² I₄ (Takahashi 2022 Eqs. 5.1-5.5). Non-finite values or σ_θ <= 0 (e.g. an
+        """Fuse one centroid-camera image z = [−r̂ (3), R/r] (Hill frame) taken at t [s],
+        σ_θ on every component (Takahashi 2022 Eqs. 5.1-5.5), as the 3-dof
+        :class:`CentroidTangentModel` about the predicted direction. Non-finite values or
+        σ_θ <= 0 (e.g. an
         image in which the body overfilled the field of view) are "invalid", a time before
         the filter time "stale"; neither touches the state."""
         if CENTROID not in self.stats.accepted or self.body_radius_m is None:
@@ -182,14 +220,13 @@ class HillFilter(LibraryFilter):
         z = np.asarray(z, float)
         s = float(sigma_theta) if sigma_theta is not None else math.nan
         if not (z.shape == (4,) and np.all(np.isfinite(z)) and math.isfinite(t)
-                and s > 0.0 and math.isfinite(s)):
-            return self._reject(CENTROID, 4, "invalid")
+                and s > 0.0 and math.isfinite(s) and np.linalg.norm(z[:3]) > 0.0):
+            return self._reject(CENTROID, 3, "invalid")
         if t < self._t:
-            return self._reject(CENTROID, 4, "stale")
+            return self._reject(CENTROID, 3, "stale")
         self.predict_to(t)
-        model = CentroidCameraModel(WIDE_CAMERA, position_index=0, radius_index=None,
-                                    state_dim=6, radius_m=self.body_radius_m)
-        return self._update(CENTROID, z, model, np.eye(4) * s * s)
+        model = CentroidTangentModel(optical_direction(self.estimator.x[:3]), self.body_radius_m)
+        return self._update(CENTROID, model.coordinates(z), model, np.eye(3) * s * s)
 
     def update_range_angles(self, t, z, sigma=None) -> UpdateResult:
         """Fuse one [range m, azimuth rad, elevation rad] sample (Hill frame) taken at t [s].
