@@ -109,6 +109,7 @@ NODE_SPECS: dict[str, NodeSpec] = {
                     "/{sc}/navcam/observations": "gnc_msgs/msg/OpticalObservationArray",
                     "/{sc}/feature_camera/measurements": "gnc_msgs/msg/RangeAnglesArray",
                     "/{sc}/centroid_camera/observations": "gnc_msgs/msg/CentroidObservationArray",
+                    "/{sc}/dv_meter/measurements": "gnc_msgs/msg/DeltaVMeasurementArray",
                     "/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand"},
         description="Onboard estimator (EKF, UKF, EHF, UHF) on position and velocity.",
     ),
@@ -131,6 +132,7 @@ NODE_SPECS: dict[str, NodeSpec] = {
                    "/{sc}/navcam/observations": "gnc_msgs/msg/OpticalObservationArray",
                    "/{sc}/feature_camera/measurements": "gnc_msgs/msg/RangeAnglesArray",
                    "/{sc}/centroid_camera/observations": "gnc_msgs/msg/CentroidObservationArray",
+                   "/{sc}/dv_meter/measurements": "gnc_msgs/msg/DeltaVMeasurementArray",
                    "/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand",
                    "/{sc}/truth/state": "gnc_msgs/msg/SpacecraftState"},
         subscribes={ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
@@ -164,7 +166,8 @@ def recorded_topics(nodes: list[str], spacecraft: str) -> dict[str, str]:
 #: nav_filter's sensor inputs: it subscribes only to the sensors of its ``sensors`` parameter
 FILTER_SENSOR_TOPICS = {"lidar": "/{sc}/lidar/ranges", "navcam": "/{sc}/navcam/observations",
                         "feature_camera": "/{sc}/feature_camera/measurements",
-                        "centroid_camera": "/{sc}/centroid_camera/observations"}
+                        "centroid_camera": "/{sc}/centroid_camera/observations",
+                        "dv_meter": "/{sc}/dv_meter/measurements"}
 
 
 def subscriptions(name: str, filter_sensors=None) -> list[str]:

@@ -51,7 +51,7 @@ __all__ = [
 
 #: sensor name (nav_filter ``sensors``) -> topic key of bag_reader.run_topics
 SENSOR_TOPICS = {"lidar": "lidar", "navcam": "navcam", "feature_camera": "feature_camera",
-                 "centroid_camera": "centroid_camera"}
+                 "centroid_camera": "centroid_camera", "dv_meter": "dv_meter"}
 #: nav_filter parameters that define the estimator (NavigatorConfig fields)
 FILTER_PARAMETERS = tuple(f.name for f in dataclasses.fields(NavigatorConfig))
 DEFAULT_SCORE_AFTER_S = 3600.0

@@ -120,7 +120,8 @@ class DvMeterParams(_Strict):
 class NavFilterParams(_Strict):
     # the estimators of gnc_nodes.flight.frame_navigation.FILTER_TYPES (a test keeps them equal)
     filter_type: Literal["ekf", "ukf", "ehf", "uhf"] = "ekf"
-    sensors: list[Literal["lidar", "navcam", "feature_camera", "centroid_camera"]] = ["lidar", "navcam"]
+    sensors: list[Literal["lidar", "navcam", "feature_camera", "centroid_camera", "dv_meter"]] = \
+        ["lidar", "navcam"]
     accel_noise_psd: Positive = 1.0e-12
     gate_sigma: Positive = 5.0
     initial_sigma: Vec6 = [5.0, 5.0, 5.0, 0.002, 0.002, 0.002]
@@ -269,17 +270,20 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
                 problems.append(f"nodes.{sensor}: a body-fixed sensor; not available with "
                                 "body.frame 'hill' (use feature_camera or centroid_camera)")
         nf_hill = s.nodes.nav_filter
-        hill_sensors = ("feature_camera", "centroid_camera")
-        if nf_hill is not None and (not nf_hill.sensors
+        hill_sensors = ("feature_camera", "centroid_camera", "dv_meter")
+        if nf_hill is not None and (not set(nf_hill.sensors) - {"dv_meter"}
                                     or any(x not in hill_sensors for x in nf_hill.sensors)):
             problems.append(f"nodes.nav_filter.sensors: {nf_hill.sensors} in the Hill frame; "
-                            f"expected a subset of {list(hill_sensors)}")
+                            f"expected a subset of {list(hill_sensors)} with a camera")
         if "feature_camera" in (nf_hill.sensors if nf_hill is not None else []) \
                 and s.body.model == "polyhedron":
             problems.append("nodes.nav_filter.sensors: feature_camera needs an ellipsoid body "
                             "(its range model); use centroid_camera with a polyhedron")
     elif s.body.orbit:
         problems.append("body.orbit: only for body.frame 'hill'")
+    if not hill and s.nodes.nav_filter is not None and "dv_meter" in s.nodes.nav_filter.sensors:
+        problems.append("nodes.nav_filter.sensors: dv_meter is fused by the Hill-frame filter "
+                        "only (the hover filters have no ΔV insertion)")
     if s.nodes.guidance.mode == "tpbvp_hover":
         g_t = s.nodes.guidance
         if not hill:

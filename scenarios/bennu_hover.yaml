@@ -11,8 +11,11 @@
 # normal: nearly retrograde, the sign of the spin is ignored), solar tide and the far-field
 # cannonball SRP of the Ch. 6 spacecraft (M/A 63 kg/m^2, rho 0.4) along +x scaled by
 # (1 AU / r)^2. At 10 km the exact cannonball direction differs from +x by 10 km / 1 AU.
-# No box-wing SRP, no C_SRP / mu / R estimation, no dv_meter in the filter, no image requests
-# around burns (tau - 2 dt, ...).
+# Burns execute with 2 % magnitude and 1 mrad pointing errors; the dv_meter reads each
+# executed ΔV (0.1 mm/s, 60 s) and the filter inserts it at the burn end in place of the
+# commanded ΔV (Takahashi §2.2, §7 item 4; without it the same run ends inconsistent:
+# 155 m RMS and NEES 37, against 42 m and 4.0 with it). No box-wing SRP, no C_SRP / mu / R
+# estimation, no image requests around burns (tau - 2 dt, ...).
 name: bennu_hover
 description: Bennu, hover at the -10 km home position by 2-day TPBVP transfers, centroid camera, UKF
 seed: 6
@@ -37,7 +40,7 @@ initial_state:                 # E2 start (notes §5.5): r0 = [-10.0, 0.144, -0.
 score_after_s: 172800.0        # after the first transfer
 nodes:
   truth_sim:
-    thrust.magnitude_sigma: 0.001
+    thrust.magnitude_sigma: 0.02
     thrust.pointing_sigma_rad: 0.001
     escape_radius_m: 50000.0
   centroid_camera:
@@ -45,9 +48,12 @@ nodes:
     fov_deg: 60.0
     pixels: 1000
     r_ref_m: 1000.0
+  dv_meter:
+    sigma_dv_m_s: 1.0e-4       # σ_ΔV,meas = 0.1 mm/s (A7)
+    sigma_tau_s: 60.0
   nav_filter:
     filter_type: ukf
-    sensors: [centroid_camera]
+    sensors: [centroid_camera, dv_meter]
     accel_noise_psd: 1.0e-13
     gate_sigma: 5.0
     # Tab. 6.4: sigma_rx 31.6 m, sigma_ry,rz 1 m, sigma_vx 0.141 mm/s, sigma_vy,vz 0.2 mm/s (cm/s reading)

@@ -76,22 +76,25 @@ def test_centroid_images_converge_consistently(filter_type):
 
 def test_scenario_rules_for_the_hill_sensors():
     """bennu_hover validates; the Hill-frame filter takes a subset of {feature_camera,
-    centroid_camera}; feature_camera's range model needs an ellipsoid; centroid_camera needs
+    centroid_camera, dv_meter} with a camera in it; feature_camera's range model needs an ellipsoid; centroid_camera needs
     the Hill frame."""
     from conftest import SCENARIOS, shape_path
     from gnc_nodes.scenario import ScenarioError, load_scenario
     shape_path("bennu_1474.obj")
     path = SCENARIOS / "bennu_hover.yaml"
     s, _ = load_scenario(path)
-    assert s.nodes.nav_filter.sensors == ["centroid_camera"] and s.body.harmonic_degree == 4
+    assert s.nodes.nav_filter.sensors == ["centroid_camera", "dv_meter"] and s.body.harmonic_degree == 4
     with pytest.raises(ScenarioError) as exc:
         load_scenario(path, ["nav_filter.sensors=[centroid_camera, feature_camera]",
                              "nodes.feature_camera={}"])
     assert any("feature_camera needs an ellipsoid body" in p for p in exc.value.problems)
     with pytest.raises(ScenarioError) as exc:
         load_scenario(path, ["nav_filter.sensors=[navcam]", "nodes.navcam={}"])
-    assert any("expected a subset of ['feature_camera', 'centroid_camera']" in p
-               for p in exc.value.problems)
+    assert any("expected a subset of ['feature_camera', 'centroid_camera', 'dv_meter'] with a "
+               "camera" in p for p in exc.value.problems)
+    with pytest.raises(ScenarioError) as exc:         # a ΔV meter alone navigates nothing
+        load_scenario(path, ["nav_filter.sensors=[dv_meter]", "nodes.dv_meter={}"])
+    assert any("with a camera" in p for p in exc.value.problems)
     with pytest.raises(ScenarioError) as exc:
         load_scenario(path, ["body.harmonic_degree=0"])
     assert any(p.startswith("body.harmonic_degree") for p in exc.value.problems)
@@ -127,3 +130,48 @@ def test_tangent_form_equals_the_thesis_four_vector_update_to_first_order():
             np.testing.assert_allclose(a.P, b.P, rtol=1e-9, atol=1e-9 * np.abs(b.P).max())
             assert np.all(np.abs(a.x - b.x) < 1e-4 * np.sqrt(np.diag(P0)))
     assert abs(np.mean(nis) - 3.0) < 4.0 * math.sqrt(6.0 / 2000)
+
+
+def test_delta_v_meter_reading_replaces_the_commanded_burn():
+    """Takahashi §2.2 / §7 item 4 in the 6-state filter: a 60-s burn commanded at 1 mm/s²
+    (ΔV 6 cm/s) executes 5 % long; the ΔV meter reads the executed ΔV with σ 0.1 mm/s. With
+    the reading inserted at the burn end (not a measurement update), the filter's velocity
+    error 10 min later is inside 3σ of its covariance and below 0.5 mm/s; without it the error
+    is the unmodelled 3 mm/s (5 % of 6 cm/s, ±10 %). The covariance grows by σ² on the
+    velocity (the reading's uncertainty replaces the execution error)."""
+    from gnc_nodes.flight.hill_filters import DELTA_V, HillFilter
+    from gnc_nodes.flight.hover_ekf import Measurement
+    from gnc_nodes.models.hill import ControlledHillDynamics
+    from gnc_nodes.models.thrust import Burn, ThrustSchedule
+    from gnc_nodes.truth.propagator import propagate
+    body = _body()
+    x0 = np.array([-10000.0, 144.0, -76.4, 0.0, 0.0, 0.0])
+    P0 = np.diag([1.0, 1.0, 1.0, 1e-6, 1e-6, 1e-6]) ** 2
+    acc = np.array([1e-3, 2e-4, -1e-4])
+    truth = propagate(ControlledHillDynamics(body.hill_dynamics), 0.0, x0, 600.0,
+                      ThrustSchedule(None, [Burn(0.0, 60.0, 1.05 * acc)])).y1
+    rng = np.random.default_rng(3)
+    dv_meas = 1.05 * acc * 60.0 + 1e-4 * rng.standard_normal(3)
+    errors = {}
+    for insert in (False, True):
+        f = HillFilter("ekf", body.hill_dynamics, body.shape, body.spin_rate, x0, P0, 1e-18,
+                       kinds=(CENTROID, DELTA_V), body_radius_m=246.0)
+        f.begin_frame(0.0, 600.0, np.zeros(3), [Burn(0.0, 60.0, acc)])
+        if insert:
+            [(_, res)] = f.process_batch([Measurement(60.0, DELTA_V, [*dv_meas, 0.0, 60.0], 1e-4)])
+            assert res.accepted and f.stats.accepted[DELTA_V] == 1
+            assert np.sqrt(f.P[3, 3]) == pytest.approx(np.hypot(1e-6, 1e-4), rel=0.05)
+        f.predict_to(600.0)
+        err = f.x - truth
+        errors[insert] = float(np.linalg.norm(err[3:]))
+        if insert:
+            nees_v = err[3:] @ np.linalg.solve(f.P[3:, 3:], err[3:])
+            assert nees_v < 14.2                   # χ²(3) at 99.7 %
+    assert errors[True] < 5e-4
+    assert errors[False] == pytest.approx(0.05 * np.linalg.norm(acc) * 60.0, rel=0.1)
+    # a reading whose window lies outside the frame is counted invalid and changes nothing
+    f = HillFilter("ekf", body.hill_dynamics, body.shape, body.spin_rate, x0, P0, 1e-18,
+                   kinds=(CENTROID, DELTA_V), body_radius_m=246.0)
+    f.begin_frame(0.0, 600.0, np.zeros(3), [Burn(0.0, 60.0, acc)])
+    [(_, res)] = f.process_batch([Measurement(60.0, DELTA_V, [*dv_meas, -100.0, 60.0], 1e-4)])
+    assert not res.accepted and res.reason == "invalid" and f.stats.invalid[DELTA_V] == 1

@@ -5,7 +5,8 @@ scenarios/bennu_hover.yaml (issue #6): 10 days in Bennu's Hill frame at x = −1
 = 4×4 spherical harmonics of the 1474-face constant-density shape spinning about Hill +z,
 solar tide and the Ch. 6 spacecraft's cannonball SRP; centroid_camera (direction + apparent
 size, 60°/1000 px, every 2 h); nav_filter = UKF in the Hill frame; guidance = tpbvp_hover with
-2-day transfers (60-s burns, 0.1 % / 1 mrad execution errors). ≈30 s wall.
+2-day transfers (60-s burns, 2 % / 1 mrad execution errors), each burn's executed ΔV read by
+the dv_meter and inserted by the filter at the burn end. ≈30 s wall.
 """
 from __future__ import annotations
 
@@ -35,6 +36,9 @@ def test_runs_ten_days_with_the_centroid_camera(bennu):
     counts = summary["measurements"]["per_sensor"]["centroid"]
     assert counts["accepted"] == 121 and counts["rejected_invalid"] == 0   # 1 + 12/day × 10
     np.testing.assert_allclose(run.thrust.burn_start, np.array([2, 4, 6, 8]) * DAY, atol=1e-6)
+    # every burn's ΔV-meter reading inserted (Takahashi §2.2): 4 accepted, none rejected
+    dv = summary["measurements"]["per_sensor"]["delta_v"]
+    assert dv["accepted"] == 4 and dv["rejected_invalid"] == 0 and dv["rejected_gate"] == 0
 
 
 def test_stays_near_home_and_pays_the_continuous_hovering_cost(bennu):

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
-from gnc_nodes.flight.hill_filters import CENTROID, RANGE_ANGLES, HillFilter
+from gnc_nodes.flight.hill_filters import CENTROID, DELTA_V, RANGE_ANGLES, HillFilter
 from gnc_nodes.flight.hover_filters import HoverFilter
 from gnc_nodes.models.thrust import command_thrust
 
@@ -35,9 +35,10 @@ FILTER_TYPES = ("ekf", "ukf", "ehf", "uhf")
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz"]
 #: sensor node -> kind of measurement it provides to the filter
 SENSOR_KINDS = {"lidar": ALTIMETER, "navcam": OPTICAL, "feature_camera": RANGE_ANGLES,
-                "centroid_camera": CENTROID}
+                "centroid_camera": CENTROID, "dv_meter": DELTA_V}
 #: sensors each body frame supports (the models of lidar / navcam are body-fixed)
-FRAME_SENSORS = {"body_fixed": ("lidar", "navcam"), "hill": ("feature_camera", "centroid_camera")}
+FRAME_SENSORS = {"body_fixed": ("lidar", "navcam"),
+                 "hill": ("feature_camera", "centroid_camera", "dv_meter")}
 
 
 def _vec(v) -> np.ndarray:
@@ -53,7 +54,14 @@ def measurements_from_batch(kind: str, batch) -> list[Measurement]:
 
     RANGE_ANGLES (RangeAnglesArray): value [range, azimuth, elevation] (3,), sigma
     (range_sigma, angle_sigma), time the sample's exact ``time_s``.
-    CENTROID (CentroidObservationArray): value [−r̂ (3), R/r] (4,), sigma σ_θ, time ``time_s``."""
+    CENTROID (CentroidObservationArray): value [−r̂ (3), R/r] (4,), sigma σ_θ, time ``time_s``.
+    DELTA_V (DeltaVMeasurementArray): value [ΔV (3), burn start, burn duration] (5,), sigma
+    σ_ΔV, time the burn end (the message stamp)."""
+    if kind == DELTA_V:
+        return [Measurement(_stamp_s(m.header.stamp), DELTA_V,
+                            np.array([*_vec(m.delta_v), m.start_time_s, m.duration_s], float)
+                            if m.valid else np.full(5, np.nan), float(m.delta_v_sigma))
+                for m in batch.measurements]
     if kind == CENTROID:
         return [Measurement(float(s.time_s), CENTROID,
                             np.array([*_vec(s.direction), s.apparent_size], float) if s.valid

@@ -52,7 +52,7 @@ from gnc_nodes.models.feature_camera import RangeAnglesModel
 from gnc_nodes.models.hill import ConstantAcceleration
 from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
-__all__ = ["RANGE_ANGLES", "CENTROID", "ThrustedHillDynamics", "CentroidTangentModel",
+__all__ = ["RANGE_ANGLES", "CENTROID", "DELTA_V", "ThrustedHillDynamics", "CentroidTangentModel",
            "HillFilter"]
 
 #: measurement kind of the feature camera + LIDAR: value [range m, azimuth rad, elevation rad]
@@ -60,6 +60,9 @@ __all__ = ["RANGE_ANGLES", "CENTROID", "ThrustedHillDynamics", "CentroidTangentM
 RANGE_ANGLES = "range_angles"
 #: measurement kind of the centroid camera: value [−r̂ (3), R/r] (4,), sigma σ_θ [rad]
 CENTROID = "centroid"
+#: kind of the ΔV meter: value [measured ΔV (3) m/s, burn start s, burn duration s] (5,),
+#: sigma σ_ΔV per axis [m/s]; fused as an a priori replacement, not a measurement update
+DELTA_V = "delta_v"
 
 
 class ThrustedHillDynamics:
@@ -228,6 +231,42 @@ class HillFilter(LibraryFilter):
         model = CentroidTangentModel(optical_direction(self.estimator.x[:3]), self.body_radius_m)
         return self._update(CENTROID, model.coordinates(z), model, np.eye(3) * s * s)
 
+    def insert_delta_v(self, t, reading, sigma) -> UpdateResult:
+        """Replace a burn's commanded ΔV by the ΔV meter's reading (Takahashi 2022 §2.2, §7
+        item 4: an a priori insertion, not a measurement update).
+
+        reading: [ΔV (3) m/s, burn start s, burn duration s]. The filter flew the commanded
+        burn; at the burn end t [s] the state is corrected by δ = ΔV_measured − ΔV_commanded
+        (the commanded burn acceleration integrated over that window of the frame's schedule): v += δ, r += δ·duration/2
+        (exact for a constant acceleration error), and the covariance grows by G σ² Gᵀ with
+        G = [duration/2 I; I] — the measured ΔV's uncertainty replaces the execution error the
+        filter did not model. Reported with NIS NaN and dof 3; invalid (non-finite, σ <= 0, a
+        window outside the frame) or stale (t before the filter time) readings change nothing.
+        """
+        reading = np.asarray(reading, float)
+        if reading.shape != (5,):
+            return self._reject(DELTA_V, 3, "invalid")
+        dv, start, duration = reading[:3], float(reading[3]), float(reading[4])
+        s = float(sigma) if sigma is not None else math.nan
+        frame_start, frame_end = self.frame
+        if not (np.all(np.isfinite(reading)) and math.isfinite(t) and s > 0.0
+                and math.isfinite(s) and duration > 0.0 and start >= frame_start - 1e-6
+                and start + duration <= frame_end + 1e-6):
+            return self._reject(DELTA_V, 3, "invalid")
+        if t < self._t:
+            return self._reject(DELTA_V, 3, "stale")
+        self.predict_to(t)
+        commanded = sum((acc * (tb - ta) for ta, tb, acc in
+                         self.dynamics.schedule.segments(start, start + duration)), np.zeros(3))
+        commanded = commanded - self.dynamics.schedule.open_loop_acc * duration  # not metered
+        delta = dv - commanded
+        G = np.vstack([0.5 * duration * np.eye(3), np.eye(3)])
+        est = self.estimator
+        est.x = est.x + G @ delta
+        est.P = est.P + (s * s) * (G @ G.T)
+        self.stats.accepted[DELTA_V] += 1
+        return UpdateResult(True, np.nan, 3, "ok")
+
     def update_range_angles(self, t, z, sigma=None) -> UpdateResult:
         """Fuse one [range m, azimuth rad, elevation rad] sample (Hill frame) taken at t [s].
 
@@ -256,6 +295,9 @@ class HillFilter(LibraryFilter):
         for m in sorted(measurements, key=lambda m: (m.t, m.sensor)):
             if m.sensor == CENTROID:
                 out.append((m, self.update_centroid(m.t, m.value, m.sigma)))
+                continue
+            if m.sensor == DELTA_V:
+                out.append((m, self.insert_delta_v(m.t, m.value, m.sigma)))
                 continue
             if m.sensor != RANGE_ANGLES:
                 raise ValueError(f"HillFilter: measurement kind {m.sensor!r} is not supported in "

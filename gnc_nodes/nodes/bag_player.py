@@ -16,8 +16,9 @@ from pathlib import Path
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
-from gnc_msgs.msg import (AltimeterRangeArray, CentroidObservationArray, OpticalObservationArray,
-                          RangeAnglesArray, SpacecraftState, ThrustCommand, Tick)
+from gnc_msgs.msg import (AltimeterRangeArray, CentroidObservationArray, DeltaVMeasurementArray,
+                          OpticalObservationArray, RangeAnglesArray, SpacecraftState,
+                          ThrustCommand, Tick)
 from gnc_nodes import graph
 from gnc_nodes.analysis.bag_reader import read_raw
 from gnc_nodes.nodes.lockstep import ClockMaster, run_node
@@ -27,6 +28,7 @@ PLAYED = {  # topic template -> message type
     "/{sc}/navcam/observations": OpticalObservationArray,
     "/{sc}/feature_camera/measurements": RangeAnglesArray,
     "/{sc}/centroid_camera/observations": CentroidObservationArray,
+    "/{sc}/dv_meter/measurements": DeltaVMeasurementArray,
     "/{sc}/guidance/thrust_command": ThrustCommand,
     "/{sc}/truth/state": SpacecraftState,
 }

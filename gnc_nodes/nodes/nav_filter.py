@@ -13,8 +13,8 @@ See docs/nodes.md.
 """
 from __future__ import annotations
 
-from gnc_msgs.msg import (AltimeterRangeArray, CentroidObservationArray, NavEstimate,
-                          OpticalObservationArray, RangeAnglesArray, ThrustCommand)
+from gnc_msgs.msg import (AltimeterRangeArray, CentroidObservationArray, DeltaVMeasurementArray,
+                          NavEstimate, OpticalObservationArray, RangeAnglesArray, ThrustCommand)
 from gnc_nodes.flight.frame_navigation import (STATE_NAMES, FrameEstimate, FrameNavigator,
                                                NavigatorConfig)
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
@@ -25,6 +25,7 @@ SENSOR_TOPICS = {  # sensor name -> (message type, topic relative to the namespa
     "navcam": (OpticalObservationArray, "navcam/observations"),
     "feature_camera": (RangeAnglesArray, "feature_camera/measurements"),
     "centroid_camera": (CentroidObservationArray, "centroid_camera/observations"),
+    "dv_meter": (DeltaVMeasurementArray, "dv_meter/measurements"),
 }
 
 
