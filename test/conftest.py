@@ -148,3 +148,15 @@ def straight_line_segment(frame, t0, t1, r0, v0):
                              position=to_float_array(r.ravel()),
                              velocity=to_float_array(np.tile(np.asarray(v0, float), len(times))),
                              acceleration=to_float_array(np.zeros(3 * len(times))))
+
+
+def assert_offline_replay_matches(run_dir):
+    """gnc tune's path over a recorded run: the same FrameNavigator, fed the bag's inputs,
+    reproduces the node's recorded estimates bit for bit (same code, same float64 inputs,
+    same order)."""
+    from gnc_nodes.replay import load_replay_inputs, offline_replay, recorded_filter_config
+    inputs = load_replay_inputs(run_dir)
+    config, body = recorded_filter_config(run_dir)
+    result = offline_replay(inputs, config, body)
+    assert np.array_equal(result.x, inputs.recorded.x), np.abs(result.x - inputs.recorded.x).max()
+    assert np.array_equal(result.P, inputs.recorded.P), np.abs(result.P - inputs.recorded.P).max()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import fly_scenario
+from conftest import assert_offline_replay_matches, fly_scenario
 
 pytestmark = [pytest.mark.ros, pytest.mark.mission]
 
@@ -70,15 +70,8 @@ def test_uhf_navigation_accuracy_and_consistency(apophis):
 
 
 def test_offline_replay_reproduces_the_recorded_estimates(apophis):
-    """The same FrameNavigator over the bag (gnc tune's path) gives the node's estimates,
-    bit for bit (same code, same float64 inputs, same order)."""
-    from gnc_nodes.replay import load_replay_inputs, offline_replay, recorded_filter_config
-    run_dir, _, _ = apophis
-    inputs = load_replay_inputs(run_dir)
-    config, body = recorded_filter_config(run_dir)
-    result = offline_replay(inputs, config, body)
-    assert np.array_equal(result.x, inputs.recorded.x)
-    assert np.array_equal(result.P, inputs.recorded.P)
+    """gnc tune's path over the bag gives the node's estimates bit for bit."""
+    assert_offline_replay_matches(apophis[0])
 
 
 # ----------------------------------------------------------------------------- TPBVP hovering

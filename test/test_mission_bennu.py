@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import fly_scenario, shape_path
+from conftest import assert_offline_replay_matches, fly_scenario, shape_path
 
 pytestmark = [pytest.mark.ros, pytest.mark.mission]
 
@@ -79,11 +79,5 @@ def test_navigation_errors_inside_three_sigma(bennu):
 
 
 def test_offline_replay_reproduces_the_recorded_estimates(bennu):
-    """gnc tune's path over the Bennu bag: the same FrameNavigator gives the node's estimates."""
-    from gnc_nodes.replay import load_replay_inputs, offline_replay, recorded_filter_config
-    run_dir, _, _ = bennu
-    inputs = load_replay_inputs(run_dir)
-    config, body = recorded_filter_config(run_dir)
-    result = offline_replay(inputs, config, body)
-    assert np.array_equal(result.x, inputs.recorded.x)
-    assert np.array_equal(result.P, inputs.recorded.P)
+    """gnc tune's path over the bag gives the node's estimates bit for bit."""
+    assert_offline_replay_matches(bennu[0])
