@@ -24,8 +24,10 @@ from gnc_nodes.models.thrust import ThrustSchedule
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector
 
-MODES = ("gdts_hover", "sliding_descent", "translation", "coast", "tpbvp_hover")
-HILL_MODES = ("coast", "tpbvp_hover")
+#: guidance modes per flight frame (body.frame); coast flies in either
+FRAME_MODES = {"body_fixed": ("gdts_hover", "sliding_descent", "translation", "coast"),
+               "hill": ("coast", "tpbvp_hover")}
+MODES = tuple(dict.fromkeys(m for modes in FRAME_MODES.values() for m in modes))
 
 
 class Guidance(LockstepNode):
@@ -56,12 +58,10 @@ class Guidance(LockstepNode):
         k_thrust = self.get_parameter("thrust_to_gravity_ratio").value
         t0 = self.get_parameter("start_time_s").value
         self.law = self.waypoints = self.transfers = None
-        if (self.mode in HILL_MODES) != (body.frame == "hill") and self.mode != "coast":
-            raise ValueError(f"guidance mode {self.mode!r} does not fly in the "
-                             f"{body.frame!r} frame (Hill frame modes: {', '.join(HILL_MODES)})")
-        if self.mode == "coast":
-            pass
-        elif self.mode == "tpbvp_hover":
+        if self.mode not in FRAME_MODES[body.frame]:
+            raise ValueError(f"guidance mode {self.mode!r} does not fly in the {body.frame!r} "
+                             f"frame (its modes: {', '.join(FRAME_MODES[body.frame])})")
+        if self.mode == "tpbvp_hover":
             # the first transfer one interval after the start: the filter converges meanwhile
             interval = self.get_parameter("burn_interval_s").value
             self.transfers = TransferHoverGuidance(
@@ -74,7 +74,7 @@ class Guidance(LockstepNode):
             self.waypoints = WaypointGuidance(
                 body.dynamics, wps.reshape(-1, 3), self.get_parameter("leg_durations_s").value,
                 t_start_s=t0, iterations=self.get_parameter("phantom_iterations").value)
-        else:
+        elif self.mode != "coast":
             setup, rate = None, 0.0
             if self.mode == "sliding_descent":
                 setup = iatns_descent_setup(body.gravity, body.spin_rate, body.shape, r0, gamma,
