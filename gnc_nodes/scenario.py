@@ -260,7 +260,7 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         from gnc_nodes.models.hill import HILL_ORBITS
         if s.body.orbit not in HILL_ORBITS:
             problems.append(f"body.orbit: {s.body.orbit!r} is not a known heliocentric orbit; "
-                            f"expected one of {', '.join(sorted(HILL_ORBITS))} (frame 'hill')")
+                            f"expected one of {', '.join(HILL_ORBITS)} (frame 'hill')")
         if s.nodes.guidance.mode not in ("coast", "tpbvp_hover"):
             problems.append(f"nodes.guidance.mode: '{s.nodes.guidance.mode}' flies in the "
                             "body-fixed frame; body.frame 'hill' supports modes 'coast' and "

@@ -32,12 +32,15 @@ def _gravity_term(dynamics):
     return terms[0]
 
 
-def test_bennu_orbit_is_registered_lazily():
-    from gnc_nodes.models.hill import HILL_ORBITS
+def test_hill_orbits_are_the_parameter_sets():
+    from gnc_nodes.models.hill import (APOPHIS, HILL_ORBITS, MU_SUN_IAU_M3S2,
+                                       MU_SUN_VETRISANO_M3S2, hill_orbit)
     from gnc_nodes.models.small_bodies import BENNU
-    assert "bennu" in HILL_ORBITS and "apophis" in HILL_ORBITS
-    assert sorted(HILL_ORBITS) == ["apophis", "bennu"]
-    assert HILL_ORBITS["bennu"] is BENNU.asteroid
+    assert HILL_ORBITS == ("apophis", "bennu")
+    assert hill_orbit("bennu") == (BENNU.asteroid, MU_SUN_IAU_M3S2)
+    assert hill_orbit("apophis") == (APOPHIS, MU_SUN_VETRISANO_M3S2)
+    with pytest.raises(ValueError, match="expected one of apophis, bennu"):
+        hill_orbit("ceres")
 
 
 def test_sh_field_equals_bennu_gravity_field_rotated_with_the_spin(bennu_body):

@@ -558,31 +558,20 @@ class ControlledHillDynamics:
         return float("nan")
 
 
-class _HillOrbits(dict):
-    """Name -> AsteroidParameters; "bennu" is resolved on first use from
-    :data:`gnc_nodes.models.small_bodies.BENNU` (small_bodies imports this module)."""
-
-    _LAZY = {"bennu": lambda: __import__("gnc_nodes.models.small_bodies",
-                                         fromlist=["BENNU"]).BENNU.asteroid}
-
-    def __missing__(self, key):
-        if key not in self._LAZY:
-            raise KeyError(key)
-        value = self[key] = self._LAZY[key]()
-        return value
-
-    def __contains__(self, key):
-        return dict.__contains__(self, key) or key in self._LAZY
-
-    def __iter__(self):
-        return iter(sorted(set(dict.keys(self)) | set(self._LAZY)))
+#: Heliocentric orbits a scenario can put its body on (``body.orbit``): Vetrisano's Apophis
+#: (Table 11) and Takahashi's Bennu (Tab. 6.1, epoch at perihelion).
+HILL_ORBITS = ("apophis", "bennu")
 
 
-#: Heliocentric orbits a scenario can put its body on (``body.orbit``), by name: Vetrisano's
-#: Apophis (Table 11) and Takahashi's Bennu (Tab. 6.1, epoch at perihelion).
-HILL_ORBITS = _HillOrbits(apophis=APOPHIS)
-#: Solar GM of each orbit's source (Vetrisano's printed value; IAU for the Takahashi sets).
-_ORBIT_MU_SUN = {"bennu": MU_SUN_IAU_M3S2}
+def hill_orbit(name):
+    """(AsteroidParameters, solar GM [m³/s²]) of a :data:`HILL_ORBITS` name: Vetrisano's
+    printed GM for Apophis, the IAU value for the Takahashi sets."""
+    if name == "apophis":
+        return APOPHIS, MU_SUN_VETRISANO_M3S2
+    if name == "bennu":
+        from gnc_nodes.models.small_bodies import BENNU   # small_bodies imports this module
+        return BENNU.asteroid, MU_SUN_IAU_M3S2
+    raise ValueError(f"body.orbit {name!r}: expected one of {', '.join(HILL_ORBITS)}")
 
 
 def hill_dynamics_for_body(orbit, mu_m3s2, semi_axes_m, spin_rate_rad_s, srp_accel_1au_m_s2=0.0,
@@ -600,17 +589,15 @@ def hill_dynamics_for_body(orbit, mu_m3s2, semi_axes_m, spin_rate_rad_s, srp_acc
     retrograde; ``SmallBodyParameters.hill_from_body`` has the thesis's orientation). Solar
     tide and the far-field SRP along +x̂ as for the ellipsoid terms.
     """
-    if orbit not in HILL_ORBITS:
-        raise ValueError(f"body.orbit {orbit!r}: expected one of {', '.join(sorted(HILL_ORBITS))}")
+    preset, mu_sun = hill_orbit(orbit)
     if gravity_field is not None:
         from gnc_nodes.models.harmonics import BodyFixedGravity, spin_about_hill_z
-        mu_sun = _ORBIT_MU_SUN.get(orbit, MU_SUN_VETRISANO_M3S2)
         terms = [BodyFixedGravity(gravity_field, spin_about_hill_z(float(spin_rate_rad_s))),
                  SolarTide(mu_sun)]
         if srp_accel_1au_m_s2 > 0:
             terms.append(SolarRadiationPressure(srp_accel_1au_m_s2))
-        return HillFrameDynamics(HILL_ORBITS[orbit].orbit(0.0, mu_sun), terms, rtol, atol)
-    asteroid = replace(HILL_ORBITS[orbit], mu_m3s2=float(mu_m3s2),
+        return HillFrameDynamics(preset.orbit(0.0, mu_sun), terms, rtol, atol)
+    asteroid = replace(preset, mu_m3s2=float(mu_m3s2),
                        semi_axes_m=tuple(float(a) for a in semi_axes_m),
                        spin_rate_rad_s=float(spin_rate_rad_s))
     return apophis_dynamics(srp_accel_1au_m_s2=srp_accel_1au_m_s2,
