@@ -157,9 +157,9 @@ class HillFilter(LibraryFilter):
     P0 (6, 6) [m, m/s] at t0 [s]; accel_noise_psd q [m²/s³]; gate_sigma: n-σ-equivalent χ²
     gate (None-gate above ~8.3 σ, :func:`~gnc_nodes.flight.hover_filters.gate_probability`);
     range_sigma [m], angle_sigma [rad]: used when a measurement carries no sigma;
-    body_radius_m: the known radius R [m] of the centroid camera's size model (None: the
-    ellipsoid's volume-equivalent radius); kinds: the measurement kinds counted in ``stats``
-    (:data:`RANGE_ANGLES`, :data:`CENTROID`); ``options``:
+    body_radius_m: the known radius R [m] of the centroid camera's size model (required with
+    :data:`CENTROID`; ``SmallBody.mean_radius_m``); kinds: the measurement kinds counted in
+    ``stats`` (:data:`RANGE_ANGLES`, :data:`CENTROID`, :data:`DELTA_V`); ``options``:
     the estimator's keyword arguments (UKF/UHF ``alpha``, ``beta``, ``kappa``; EHF/UHF
     ``alpha_inf``, ``rho``).
 
@@ -191,8 +191,9 @@ class HillFilter(LibraryFilter):
         self._t = float(t0)
         self.frame = (self._t, self._t)
         self.stats = FilterStats(tuple(kinds))
-        if body_radius_m is None and hasattr(ellipsoid, "volume"):
-            body_radius_m = (3.0 * ellipsoid.volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+        if CENTROID in kinds and body_radius_m is None:
+            raise ValueError("HillFilter: the centroid kind needs body_radius_m "
+                             "(SmallBody.mean_radius_m)")
         self.body_radius_m = None if body_radius_m is None else float(body_radius_m)
         self.dynamics = ThrustedHillDynamics(dynamics)
 
@@ -218,8 +219,8 @@ class HillFilter(LibraryFilter):
         σ_θ <= 0 (e.g. an
         image in which the body overfilled the field of view) are "invalid", a time before
         the filter time "stale"; neither touches the state."""
-        if CENTROID not in self.stats.accepted or self.body_radius_m is None:
-            raise ValueError("HillFilter: built without the centroid kind or a body radius")
+        if CENTROID not in self.stats.accepted:
+            raise ValueError("HillFilter: built without the centroid kind")
         z = np.asarray(z, float)
         s = float(sigma_theta) if sigma_theta is not None else math.nan
         if not (z.shape == (4,) and np.all(np.isfinite(z)) and math.isfinite(t)
