@@ -93,7 +93,8 @@ ANALYSES = {"hover-point": "gnc_nodes.analysis.hover_point",
             "stability-map": "gnc_nodes.analysis.stability_maps"}  # imported only when asked for
 REPRODUCTIONS = {"apophis-filters": "gnc_nodes.experiments.apophis_filters",
                  "terminator-orbits": "gnc_nodes.experiments.terminator_orbits",
-                 "tco-hover": "gnc_nodes.experiments.tco_hover"}
+                 "tco-hover": "gnc_nodes.experiments.tco_hover",
+                 "bennu-campaign": "gnc_nodes.experiments.bennu_campaigns"}
 
 
 def main(argv=None) -> int:

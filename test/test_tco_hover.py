@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from gnc_nodes.estimation.parameter_state import STATE_DIM, pack_state
+from gnc_nodes.experiments.onboard_campaign import run_campaign
 from gnc_nodes.experiments.tco_hover import (DAY_S, EarthGravityGradient, HoverConfig,
-                                             format_results, image_schedule, main, run_hover,
+                                             campaign_config, format_results, main, run_hover,
                                              srp_floor_dv_m_s, tco_dynamics)
 
 
@@ -21,19 +22,22 @@ def test_srp_floor_is_check_a1():
     assert srp_floor_dv_m_s(300 * DAY_S) == pytest.approx(3.3095, rel=1e-4)
 
 
-def test_image_schedule_follows_the_thesis_cadence():
-    """Δt = 2 h grid, images at τ − 2δt, τ − δt, τ + δt (δt = 30 min) around each daily burn."""
-    times, burns, roles = image_schedule(3, 7200.0, 1800.0)
+def test_image_cadence_follows_the_thesis():
+    """§6.1.2 cadence of the onboard campaign T1 flies: Δt = 2 h grid, images at τ − 2δt (the
+    design), τ − δt, τ + δt (δt = 30 min) around each daily burn, none in between, the grid
+    restarting at τ + δt; burns at exactly 1 and 2 days; the run ends one day after the last."""
+    res = run_campaign(campaign_config(HoverConfig(distance_m=1000.0, days=3, seed=0)))
+    times, burns = res.image_times_s, np.array([b.time_s for b in res.burns])
     np.testing.assert_array_equal(burns, [DAY_S, 2 * DAY_S])
-    assert np.all(np.diff(times) > 0) and times[0] == 0.0 and times[-1] == 3 * DAY_S
+    assert res.completed and np.all(np.diff(times) > 0) and times[0] == 0.0
     for tau in burns:
-        for offset, role in ((-3600.0, "design"), (-1800.0, "epoch"), (1800.0, "")):
-            i = int(np.argmin(np.abs(times - (tau + offset))))
-            assert times[i] == tau + offset and roles[i] == role
+        for offset in (-3600.0, -1800.0, 1800.0):
+            assert np.min(np.abs(times - (tau + offset))) == 0.0
         assert not np.any((times > tau - 1800.0) & (times < tau + 1800.0))
     assert np.diff(times).max() == 7200.0
     # Day 2: τ1 + 30 min, + 2 h, ... , τ1 + 22.5 h, then 23 h and 23.5 h: 14 images.
     assert np.sum((times > burns[0]) & (times < burns[1])) == 14
+    assert 3 * DAY_S - 7200.0 < times[-1] <= 3 * DAY_S
 
 
 def test_earth_gravity_gradient_term_in_the_stm():

@@ -41,8 +41,6 @@ Readings that the thesis leaves open (each a field of :class:`Scenario`, so they
 from __future__ import annotations
 
 import argparse
-import multiprocessing
-import os
 import sys
 import time
 from dataclasses import asdict, dataclass, replace
@@ -50,6 +48,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from gnc_nodes.estimation.filters import EHF, EKF, UHF, UKF
+from gnc_nodes.experiments.parallel import imap_cases, resolve_jobs
 from gnc_nodes.models.feature_camera import (TABLE12_ERRORS, CentroidLidarSensor, RangeAnglesModel,
                                              SensorErrors, apophis_ellipsoid)
 from gnc_nodes.models.hill import (APOPHIS, AU_M, ConstantAcceleration, apophis_dynamics,
@@ -187,13 +186,8 @@ def run_monte_carlo(scenario=Scenario(), runs=100, seed=0, jobs=None):
     (mean per run), the per-run values (``per_run``), and the thesis values with our/thesis
     ratios where Table 12 has the estimator.
     """
-    jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     tasks = [(scenario, seed, i) for i in range(int(runs))]
-    if jobs > 1 and runs > 1:
-        with multiprocessing.get_context("fork").Pool(min(jobs, runs)) as pool:
-            outcomes = pool.map(_run_star, tasks)
-    else:
-        outcomes = [_run_star(t) for t in tasks]
+    outcomes = list(imap_cases(_run_star, tasks, resolve_jobs(jobs, len(tasks))))
     summary = {"runs": int(runs), "seed": int(seed),
                "impacted_runs": int(sum(o["impacted"] for o in outcomes)),
                "min_end_time_s": min(o["end_time_s"] for o in outcomes),

@@ -1,7 +1,9 @@
 """Takahashi (2022) §6.3.1, TCO analysis 1 (check T1): fixed hovering at 2006 RH120, 300 days.
 
 Notes ``takahashi_2022_autonomous_exploration.md`` §5.6 T1, §3.1-§3.3, §2, §1.5, §8. Pure
-numpy/scipy, no ROS. One run:
+numpy/scipy, no ROS. One run, flown by :func:`gnc_nodes.experiments.onboard_campaign.run_campaign`
+with a time-triggered command table (:func:`t1_table`; truth = filter model at the true
+parameters):
 
 * **dynamics** (truth = filter, §6.3): Eq. 2.28 in the Hill frame of the Earth's heliocentric
   orbit, i.e. frame kinematics + solar tide + C_SRP × cannonball SRP (M/A = 50 kg/m², ρ = 0.4,
@@ -73,28 +75,20 @@ thesis's 0.5 % after ≈ 30 days at 10 km and 1 km and keeps falling to 0.15 % (
 from __future__ import annotations
 
 import argparse
-import multiprocessing
-import os
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from gnc_nodes.estimation.filters import EKF
-from gnc_nodes.estimation.parameter_state import (CSRP_INDEX, MU_INDEX, POSITION, RADIUS_INDEX,
-                                                  SLOTS, STATE_DIM, ParameterStateDynamics,
-                                                  insert_maneuver, null_maneuver_prior, pack_state,
-                                                  process_noise)
-from gnc_nodes.estimation.smoother import Observation, iterated_smoother
-from gnc_nodes.flight.tpbvp import solve_tpbvp
-from gnc_nodes.models.centroid_camera import NARROW_CAMERA, Camera, CentroidCameraModel
-from gnc_nodes.models.dv_meter import (GATES_TCO, SIGMA_TAU_S, TCO_DV_METER, DvMeter, GatesModel,
-                                       execute_burn)
+from gnc_nodes.estimation.parameter_state import ParameterStateDynamics, pack_state
+from gnc_nodes.experiments.onboard_campaign import CampaignConfig, run_campaign
+from gnc_nodes.experiments.parallel import imap_cases, resolve_jobs
+from gnc_nodes.models.centroid_camera import NARROW_CAMERA, Camera
+from gnc_nodes.models.dv_meter import GATES_TCO, SIGMA_TAU_S, TCO_DV_METER, DvMeter, GatesModel
 from gnc_nodes.models.hill import AccelerationTerm, SolarTide
 from gnc_nodes.models.small_bodies import MU_SUN_IAU_M3S2, TCO_2006_RH120
 
 __all__ = ["THESIS_TOTAL_DV_M_S", "THESIS_RANGE_ERROR_M", "MU_EARTH_M3S2", "EarthGravityGradient",
-           "tco_dynamics", "tab_6_8_sigmas", "image_schedule", "HoverConfig", "HoverResult", "run_hover",
+           "tco_dynamics", "tab_6_8_sigmas", "t1_table", "campaign_config", "HoverConfig", "HoverResult", "run_hover",
            "srp_floor_dv_m_s", "format_results", "main"]
 
 #: Tab. 6.9, total ΔV for 300 days of hovering [m/s] by hover distance [m].
@@ -225,142 +219,53 @@ class HoverResult:
         }
 
 
-def image_schedule(days, dt, small):
-    """(image times [s], burn times [s], role per image) of a T1 run (§6.1.2 cadence).
+def t1_table(distance_m, days):
+    """The T1 command table: a 1-day transfer back to [−d_hov, 0, 0] every day, days − 1 times."""
+    return {"rows": [{"event": {"type": "time", "after_previous_burn_s": DAY_S},
+                      "maneuver": {"type": "hover", "point_m": [-float(distance_m), 0.0, 0.0],
+                                   "duration_s": DAY_S},
+                      "repetitions": int(days) - 1, "note": "T1: daily hover burn"}]}
 
-    Burns at τ_k = k days (k = 1 … days − 1). Images: the Δt grid from t = 0 (or from τ_k + δt
-    after burn k) while below τ_{k+1} − 2δt, then τ_{k+1} − 2δt (role "design": the burn is
-    designed after this update) and τ_{k+1} − δt (role "epoch": the next arc starts here); after
-    the last burn the grid runs to the end, which gets an image too. Other roles are "".
-    """
-    end = days * DAY_S
-    burns = [k * DAY_S for k in range(1, int(days))]
-    times, roles = [], []
-    start = 0.0
-    for tau in burns + [None]:
-        stop = end if tau is None else tau - 2.0 * small
-        t = start
-        while t < stop - 1e-6:
-            times.append(t)
-            roles.append("")
-            t += dt
-        if tau is None:
-            times.append(end)
-            roles.append("")
-        else:
-            times += [tau - 2.0 * small, tau - small]
-            roles += ["design", "epoch"]
-            start = tau + small
-    return np.array(times), np.array(burns), roles
+
+def campaign_config(config: HoverConfig) -> CampaignConfig:
+    """The T1 run as an onboard campaign (truth = filter dynamics at the true parameters)."""
+    body = TCO_2006_RH120
+    dyn = tco_dynamics(body, config.earth_ephemeris)
+    truth = dyn.hill_dynamics(pack_state(np.zeros(3), np.zeros(3), 1.0, body.mean_radius_m,
+                                         body.mu_m3s2))
+    return CampaignConfig(
+        truth=truth, filter_dynamics=dyn, true_radius_m=body.mean_radius_m,
+        true_mu_m3s2=body.mu_m3s2, r0_m=[-config.distance_m, 0.0, 0.0], v0_m_s=[-1e-2, 0.0, 0.0],
+        prior_sigma=tab_6_8_sigmas(body), table=t1_table(config.distance_m, config.days),
+        days=config.days, seed=config.seed, first_time_event_epoch_s=0.0,
+        cameras=(config.camera,), gates=config.gates, sigma_tau_ctrl_s=config.sigma_tau_ctrl_s,
+        dv_meter=config.dv_meter, sigma_snc_m_s2=config.sigma_snc_m_s2,
+        image_interval_s=config.image_interval_s, small_interval_s=config.small_interval_s,
+        design=config.design, smoother_iterations=config.smoother_iterations,
+        smoother_rtol=config.smoother_rtol, coast_after_table_s=DAY_S)
 
 
 def run_hover(config: HoverConfig = HoverConfig()) -> HoverResult:
     """Fly one T1 case (see the module docstring); deterministic for a given config."""
-    wall0 = time.perf_counter()
     if config.design not in ("smoother", "ekf"):
         raise ValueError(f"design must be 'smoother' or 'ekf', not {config.design!r}")
-    body = TCO_2006_RH120
-    rng = np.random.default_rng(config.seed)
-    dyn = tco_dynamics(body, config.earth_ephemeris)
-    model = CentroidCameraModel(config.camera)
-    sig = tab_6_8_sigmas(body)
-    dt, small = config.image_interval_s, config.small_interval_s
+    res = run_campaign(campaign_config(config))
+    if res.failure:
+        raise RuntimeError(f"T1 run {config} ended early: {res.failure}")
     r_hover = np.array([-config.distance_m, 0.0, 0.0])
-    mu, radius = body.mu_m3s2, body.mean_radius_m
-
-    # Truth: fixed parameters, sampled r, v. Filter: nominal r, v, sampled parameters.
-    slot_x, slot_P = null_maneuver_prior(-DAY_S, config.dv_meter.sigma_dv_m_s,
-                                         config.dv_meter.sigma_tau_s)
-    v_nominal = np.array([-1e-2, 0.0, 0.0])
-    x_true = pack_state(r_hover + sig[0:3] * rng.standard_normal(3),
-                        v_nominal + sig[3:6] * rng.standard_normal(3), 1.0, radius, mu,
-                        slot_x[:3], slot_x[3])
-    r_hat = radius * (1.0 + 0.5 * rng.standard_normal())
-    while r_hat < 0.05 * radius:
-        r_hat = radius * (1.0 + 0.5 * rng.standard_normal())
-    x_hat = pack_state(r_hover, v_nominal, 1.0 + sig[6] * rng.standard_normal(), r_hat,
-                       mu * (1.0 + 5.0 * rng.standard_normal()), slot_x[:3], slot_x[3])
-    P0 = np.zeros((STATE_DIM, STATE_DIM))
-    P0[:9, :9] = np.diag(sig**2)
-    P0[9:, 9:] = slot_P
-    ekf = EKF(x_hat, P0)
-
-    def q_of(a, b):
-        return process_noise(b - a, config.sigma_snc_m_s2)
-
-    rec = {k: [] for k in ("t", "rerr", "rsig", "perr", "sigp", "parerr", "nees")}
-    burns, dv_exec, dv_cmd, offsets, iters = [], [], [], [], []
-
-    def record(t):
-        r_est, r_tru = ekf.x[POSITION], x_true[POSITION]
-        rn = float(np.linalg.norm(r_est))
-        u = r_est / rn
-        rec["t"].append(t)
-        rec["rerr"].append(rn - float(np.linalg.norm(r_tru)))
-        rec["rsig"].append(float(np.sqrt(u @ ekf.P[POSITION, POSITION] @ u)))
-        rec["perr"].append(r_est - r_tru)
-        d = np.sqrt(np.diag(ekf.P))
-        rec["sigp"].append([d[CSRP_INDEX], d[RADIUS_INDEX] / radius, d[MU_INDEX] / mu])
-        rec["parerr"].append([ekf.x[CSRP_INDEX] - 1.0, (ekf.x[RADIUS_INDEX] - radius) / radius,
-                              (ekf.x[MU_INDEX] - mu) / mu])
-        e = ekf.x[:9] - x_true[:9]
-        rec["nees"].append(float(e @ np.linalg.solve(ekf.P[:9, :9], e)))
-
-    times, burn_times, roles = image_schedule(config.days, dt, small)
-    arc_epoch, arc_x, arc_P, arc_obs = 0.0, ekf.x.copy(), ekf.P.copy(), []
-    t_prev, next_burn, reading = 0.0, 0, None
-    for t, role in zip(times, roles):
-        if next_burn < len(burn_times) and t_prev < burn_times[next_burn] <= t:
-            # The burn between the last image and this one: the truth flies the executed ΔV
-            # (Gates + 60 s), the filter gets the meter's reading as the slot's a priori.
-            ekf.x, ekf.P = insert_maneuver(ekf.x, ekf.P, *reading.prior())
-            next_burn += 1
-        x_true = dyn.propagate(x_true, t_prev, t)
-        if t > t_prev:
-            ekf.predict(dyn, t_prev, t, q_of(t_prev, t))
-        z = model.simulate(x_true, rng)
-        R = model.noise_covariance(ekf.x)
-        ekf.update(z, model, R)
-        arc_obs.append(Observation(t, z, model, R))
-        record(t)
-        t_prev = t
-        if role == "design":
-            tau = burn_times[next_burn]
-            design_x = ekf.x
-            if config.design == "smoother":
-                res = iterated_smoother(dyn, arc_x, arc_P, arc_epoch, arc_obs, Q=q_of,
-                                        max_iterations=config.smoother_iterations,
-                                        rtol=config.smoother_rtol)
-                # The EKF restarts from the arc solution: relinearised over the whole arc, it
-                # removes the EKF's range bias (§3.3: "the EKF alone gave biased estimates").
-                ekf.x, ekf.P = res.x_smoothed[-1].copy(), res.P_smoothed[-1].copy()
-                design_x = ekf.x
-                iters.append(res.iterations)
-            x_tau = dyn.propagate(design_x, t, tau)
-            sol = solve_tpbvp(dyn.hill_dynamics(x_tau), x_tau[POSITION], tau, r_hover,
-                              tau + DAY_S, x_tau[3:6], strategy="direct")
-            dv_cmd.append(sol.delta_v_m_s)
-            x_tau_true = dyn.propagate(x_true, t, tau)
-            offsets.append(float(np.linalg.norm(x_tau_true[POSITION] - r_hover)))
-            dv_e, tau_e = execute_burn(sol.delta_v_m_s, tau, config.gates, rng,
-                                       config.sigma_tau_ctrl_s)
-            x_true[SLOTS.delta_v], x_true[SLOTS.burn_time_index] = dv_e, tau_e
-            reading = config.dv_meter.measure(dv_e, tau_e, rng)
-            burns.append(tau)
-            dv_exec.append(dv_e)
-        elif role == "epoch":
-            # Next smoother arc: from here (τ − δt), a priori = the EKF with the burn inserted.
-            arc_epoch = t
-            arc_x, arc_P = insert_maneuver(ekf.x, ekf.P, *reading.prior())
-            arc_obs = []
+    r_est = res.true_position_m + res.position_error_m
+    r_hat = r_est / np.linalg.norm(r_est, axis=1)[:, None]
+    range_sigma = np.sqrt(np.einsum("ni,nij,nj->n", r_hat, res.position_covariance_m2, r_hat))
     return HoverResult(
-        config=config, burn_times_s=np.array(burns), dv_executed_m_s=np.array(dv_exec).reshape(-1, 3),
-        dv_commanded_m_s=np.array(dv_cmd).reshape(-1, 3), image_times_s=np.array(rec["t"]),
-        range_error_m=np.array(rec["rerr"]), range_sigma_m=np.array(rec["rsig"]),
-        position_error_m=np.array(rec["perr"]), sigma_params=np.array(rec["sigp"]),
-        param_errors=np.array(rec["parerr"]), hover_offset_m=np.array(offsets),
-        nees=np.array(rec["nees"]),
-        wall_s=time.perf_counter() - wall0, smoother_iterations=iters)
+        config=config, burn_times_s=np.array([b.time_s for b in res.burns]),
+        dv_executed_m_s=np.array([b.dv_executed_m_s for b in res.burns]).reshape(-1, 3),
+        dv_commanded_m_s=np.array([b.dv_commanded_m_s for b in res.burns]).reshape(-1, 3),
+        image_times_s=res.image_times_s,
+        range_error_m=np.linalg.norm(r_est, axis=1) - np.linalg.norm(res.true_position_m, axis=1),
+        range_sigma_m=range_sigma, position_error_m=res.position_error_m,
+        sigma_params=res.param_sigmas, param_errors=res.param_errors,
+        hover_offset_m=np.array([np.linalg.norm(b.true_state[:3] - r_hover) for b in res.burns]),
+        nees=res.nees, wall_s=res.wall_s, smoother_iterations=res.smoother_iterations)
 
 
 def format_results(summaries) -> str:
@@ -418,33 +323,18 @@ def main(argv=None) -> int:
         parser.error("--days must be >= 2 (one burn per day, the first at day 1)")
     configs = [HoverConfig(distance_m=d, days=args.days, seed=args.seed + k, design=args.design)
                for d in args.distance for k in range(args.runs)]
-    jobs = min(len(configs), (os.cpu_count() or 1) if args.jobs is None else max(1, args.jobs))
+    jobs = resolve_jobs(args.jobs, len(configs))
     print(f"{len(configs)} case(s) of {args.days} days on {jobs} process(es); each prints "
           "when it ends", flush=True)
     summaries = []
-    with multiprocessing.get_context("fork").Pool(jobs) if jobs > 1 else _Serial() as pool:
-        for s in pool.imap(_run_summary, configs):
-            summaries.append(s)
-            print(f"d_hov {s['distance_m']:.0f} m seed {s['seed']}: total dV "
-                  f"{s['total_dv_m_s']:.4f} m/s, {s['n_burns']} burns, final range error "
-                  f"{s['range_error_final_m']:.2f} m, wall {s['wall_s']:.0f} s", flush=True)
+    for s in imap_cases(_run_summary, configs, jobs):
+        summaries.append(s)
+        print(f"d_hov {s['distance_m']:.0f} m seed {s['seed']}: total dV "
+              f"{s['total_dv_m_s']:.4f} m/s, {s['n_burns']} burns, final range error "
+              f"{s['range_error_final_m']:.2f} m, wall {s['wall_s']:.0f} s", flush=True)
     print(format_results(summaries))
     return 0
 
 
 def _run_summary(config):
     return run_hover(config).summary()
-
-
-class _Serial:
-    """In-process stand-in for a one-worker Pool (no fork for a single case)."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-    @staticmethod
-    def imap(fn, items):
-        return map(fn, items)

@@ -206,6 +206,13 @@ class CommandRow(_Strict):
     repetitions: Annotated[int, Field(ge=1)] = 1
     note: str = ""
 
+    @property
+    def time_only(self):
+        """True when only time triggers can fire this row: its burn time does not depend on the
+        estimate, so a prediction need not be repeated as the estimate improves."""
+        return self.backup is None and all(isinstance(ev, TimeEvent)
+                                           for ev in (self.event, self.alternative) if ev is not None)
+
 
 class CommandTable(_Strict):
     """An ordered, validated command table (rows read top to bottom)."""
