@@ -151,3 +151,19 @@ def test_toi_rows_insert_into_a_bounded_terminator_orbit(dynamics):
     assert res.burns[1].time_s - res.burns[0].time_s == 18000.0
     lo, hi = res.toi_radius_range_m
     assert 0.85 * 1500.0 <= lo and hi <= 1.25 * 1500.0, (lo, hi)
+
+
+def test_campaign_plots_and_cli(tmp_path, capsys):
+    """Issue #6 item 8 plots (trajectory with burn markers, errors ±3σ for position and each
+    parameter, command-table timeline) are written as non-empty PNGs by the CLI, which prints
+    the E1 line; a missing shape file is a clear error before anything runs."""
+    assert bc.main(["--case", "e1", "--days", "6", "--shape", str(shape_path("bennu_1474.obj")),
+                    "--plots", str(tmp_path), "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "E1: 1 run(s)" in out and "reached home: 0/1" in out      # 6 days: not home yet
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert pngs == ["e1_seed0_errors.png", "e1_seed0_timeline.png", "e1_seed0_trajectory.png"]
+    assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
+    with pytest.raises(SystemExit):
+        bc.main(["--shape", str(tmp_path / "missing.obj")])
+    assert "Bennu shape model not found" in capsys.readouterr().err

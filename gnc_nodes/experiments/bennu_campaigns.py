@@ -126,7 +126,7 @@ _DYNAMICS = {}
 
 
 def _run_case(case):
-    name, seed, days, shape = case
+    name, seed, days, shape, plots_dir = case
     if shape not in _DYNAMICS:
         _DYNAMICS[shape] = bennu_onboard_dynamics(shape)
     truth, onboard = _DYNAMICS[shape]
@@ -135,6 +135,9 @@ def _run_case(case):
     res = run_campaign(cfg)
     s = res.summary()
     s["case"] = name
+    if plots_dir is not None:
+        from gnc_nodes.analysis.campaign_plots import make_campaign_plots
+        s["plots"] = [str(p) for p in make_campaign_plots(res, plots_dir, f"{name}_seed{seed}")]
     if name == "e1":
         s["home_reached"] = home_reached(res)
         hovers = [b for b in res.burns if b.maneuver == "hover"]
@@ -193,12 +196,18 @@ def main(argv=None) -> int:
                                                       "bennu_1474.obj next to the repository)")
     parser.add_argument("--jobs", type=int, default=None, help="parallel processes (default: all cores)")
     parser.add_argument("--json", default=None, help="write the per-run summaries to this file")
+    parser.add_argument("--plots", default=None, metavar="DIR",
+                        help="write trajectory / error / command-timeline PNGs of each run here")
     args = parser.parse_args(argv)
     if args.runs < 1:
         parser.error("--runs must be >= 1")
     shape = str(args.shape or default_shape_path())
-    bennu_onboard_dynamics(shape)            # fail fast on a missing shape
-    cases = [(c, args.seed + k, args.days, shape) for c in args.case for k in range(args.runs)]
+    try:
+        bennu_onboard_dynamics(shape)        # fail fast on a missing shape
+    except FileNotFoundError as exc:
+        parser.error(str(exc))
+    cases = [(c, args.seed + k, args.days, shape, args.plots)
+             for c in args.case for k in range(args.runs)]
     jobs = resolve_jobs(args.jobs, len(cases))
     print(f"{len(cases)} run(s) on {jobs} process(es); each prints when it ends", flush=True)
     summaries = []
