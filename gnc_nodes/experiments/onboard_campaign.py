@@ -39,7 +39,8 @@ Carlo campaigns of 50-160 days are affordable. One run:
   burn-time error; the ΔV meter reads σ 0.1 mm/s, 60 s.
 
 Ends: the table completed and ``coast_after_table_s`` flown, the truth inside
-``impact_radius_m`` (failure "impact") or beyond ``escape_radius_m`` ("escape"), or the
+``impact_radius_m`` (failure "impact") or beyond ``escape_radius_m`` ("escape"), a transfer
+the TPBVP solver cannot converge (direct Newton, then continuation; "guidance: ..."), or the
 time limit ("time limit": the table did not complete). SI units (m, s) in the Hill frame.
 """
 from __future__ import annotations
@@ -60,6 +61,7 @@ from gnc_nodes.estimation.smoother import Observation, iterated_smoother
 from gnc_nodes.flight.command_table import (CommandTable, CommandTableExecutor, EventPrediction,
                                             load_command_table)
 from gnc_nodes.flight.terminator_orbit import design_terminator_orbit
+from gnc_nodes.flight.tpbvp import TPBVPConvergenceError
 from gnc_nodes.models.centroid_camera import (NARROW_CAMERA, CentroidCameraModel,
                                               fits_in_fov)
 from gnc_nodes.models.dv_meter import (GATES_APPROACH, NOMINAL_DV_METER, SIGMA_TAU_S, DvMeter,
@@ -111,6 +113,9 @@ class CampaignConfig:
     repredict_interval_s: float = 12 * 3600.0
     toi_semi_major_axis_m: float = 1500.0
     coast_after_table_s: float = 2 * DAY_S
+    tpbvp_tol_m: float = 1e-3                   # transfer miss accepted (1 mm: far below the
+                                                # navigation error; 1e-5 m is the integrator's
+                                                # noise floor on 100-km approach transfers)
     impact_radius_m: float = 0.0
     escape_radius_m: float = float("inf")
 
@@ -140,7 +145,7 @@ class CampaignResult:
     config: CampaignConfig
     burns: list
     completed: bool                 # every row executed and the coast flown
-    failure: str                    # "", "impact", "escape" or "time limit"
+    failure: str                    # "", "impact", "escape", "time limit" or "guidance: ..."
     end_time_s: float
     image_times_s: np.ndarray
     true_position_m: np.ndarray     # (n, 3)
@@ -251,7 +256,7 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
         last_burn_time_s=config.first_time_event_epoch_s,
         horizon_s=config.horizon_s, sample_step_s=config.sample_step_s,
         toi_designer=toi_designer if table.needs_toi_designer else None,
-        tpbvp_options={"strategy": "direct"})
+        tpbvp_options={"strategy": "auto", "tol_m": config.tpbvp_tol_m})
 
     def true13(x6):
         return pack_state(x6[:3], x6[3:], 1.0, radius, mu)
@@ -353,7 +358,11 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
             executor.dynamics = dyn.hill_dynamics(ekf.x)
             pred = EventPrediction(tau, x_tau[:6], locked.source, locked.row_index,
                                    locked.repetition, locked.late)
-            cmd = executor.execute(pred)
+            try:
+                cmd = executor.execute(pred)
+            except TPBVPConvergenceError as exc:
+                failure = f"guidance: {exc}"
+                break
             dv_e, tau_e = execute_burn(cmd.delta_v_m_s, tau, config.gates, rng,
                                        config.sigma_tau_ctrl_s)
             truth_burn = (tau_e, dv_e)

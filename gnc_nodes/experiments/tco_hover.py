@@ -242,7 +242,7 @@ def campaign_config(config: HoverConfig) -> CampaignConfig:
         dv_meter=config.dv_meter, sigma_snc_m_s2=config.sigma_snc_m_s2,
         image_interval_s=config.image_interval_s, small_interval_s=config.small_interval_s,
         design=config.design, smoother_iterations=config.smoother_iterations,
-        smoother_rtol=config.smoother_rtol, coast_after_table_s=DAY_S)
+        smoother_rtol=config.smoother_rtol, coast_after_table_s=DAY_S, tpbvp_tol_m=1e-5)
 
 
 def run_hover(config: HoverConfig = HoverConfig()) -> HoverResult:
