@@ -40,6 +40,15 @@ into r and v through P, so dropping it loses nothing the dynamics still need.
 
 Process noise (:func:`process_noise`): SNC on (r, v) only, the piecewise-constant form of
 :func:`gnc_nodes.estimation.process_noise.snc_q` (Γ = Δt [Δt/2 I; I; 0], Eqs. 5.13-5.16).
+
+The coast (r, v, C_SRP, R, μ) is one case of :class:`HillParameterDynamics`: the Hill-frame
+state [r, v] followed by any subset of (C_SRP, R, μ) (:data:`PARAMETER_NAMES`, in that order),
+with a *general* gravity (any acceleration terms linear in μ, given at a nominal μ₀ and scaled
+by μ/μ₀, so ∂a/∂μ = a_grav(μ₀)/μ₀: the point mass, or the spherical-harmonic field of
+``SmallBody.hill_dynamics``) and a general SRP (any terms scaled by C_SRP, ∂a/∂C_SRP = the
+unscaled SRP). :func:`parameter_dynamics_from_hill` splits a body's
+:class:`~gnc_nodes.models.hill.HillFrameDynamics` into those parts; the Hill-frame onboard
+filter (:class:`gnc_nodes.flight.hill_filters.HillFilter`) estimates its parameters with it.
 """
 from __future__ import annotations
 
@@ -47,12 +56,15 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from gnc_nodes.estimation.process_noise import snc_q
-from gnc_nodes.models.hill import AccelerationTerm, HillFrameDynamics
+from gnc_nodes.models.harmonics import BodyFixedGravity
+from gnc_nodes.models.hill import (AccelerationTerm, DegreeTwoGravity, HillFrameDynamics,
+                                   PointMassGravity, SolarRadiationPressure)
 from gnc_nodes.models.maneuver import ManeuverSlots, impulse_state_jump, impulse_transition
 from gnc_nodes.models.srp import CannonballSRP
 
 __all__ = ["STATE_DIM", "POSITION", "VELOCITY", "CSRP_INDEX", "RADIUS_INDEX", "MU_INDEX",
-           "SLOTS", "STATE_NAMES", "EstimatedPointMass", "ParameterStateDynamics",
+           "SLOTS", "STATE_NAMES", "PARAMETER_NAMES", "EstimatedPointMass", "ScaledTerm",
+           "HillParameterDynamics", "parameter_dynamics_from_hill", "ParameterStateDynamics",
            "process_noise", "insert_maneuver", "null_maneuver_prior", "pack_state"]
 
 STATE_DIM = 13
@@ -65,7 +77,12 @@ MU_INDEX = 8
 SLOTS = ManeuverSlots(delta_v_index=9, burn_time_index=12)
 STATE_NAMES = ("x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "c_srp", "radius_m",
                "mu_m3_s2", "dvx_m_s", "dvy_m_s", "dvz_m_s", "tau_s")
-_N_SENS = 9               # columns of Ψ: r, v, C_SRP, R, μ
+#: The estimable parameters, in state order after [r, v] (also the nav_filter state names):
+#: C_SRP [-], body radius R [m], body GM μ [m³/s²]. X[6:9] of the 13-element state.
+PARAMETER_NAMES = ("c_srp", "radius", "mu")
+#: The terms :func:`parameter_dynamics_from_hill` treats as gravity (linear in μ) and as SRP.
+GRAVITY_TERMS = (PointMassGravity, DegreeTwoGravity, BodyFixedGravity)
+SRP_TERMS = (SolarRadiationPressure, CannonballSRP)
 
 
 def pack_state(r_m, v_m_s, c_srp, radius_m, mu_m3s2, dv_m_s=(0.0, 0.0, 0.0), tau_s=-1e12):
@@ -102,6 +119,214 @@ class EstimatedPointMass(AccelerationTerm):
         return k[:, None, None] * (3.0 * rr - np.eye(3)), None
 
 
+class ScaledTerm(AccelerationTerm):
+    """scale × Σ base terms, with ∂a/∂scale = Σ base accelerations (:meth:`scale_partial`).
+
+    C_SRP × an SRP model (scale = C_SRP, the base at C_SRP = 1), or μ/μ₀ × a gravity field
+    given at μ₀ (every term of a gravity field is linear in μ). scale = 1 gives the base's
+    acceleration and partials unchanged, bit for bit; any sign of scale is accepted (an
+    estimate may cross zero).
+    """
+
+    def __init__(self, base_terms, scale=1.0):
+        self.base = tuple(base_terms)
+        self.scale = float(scale)
+
+    def scale_partial(self, t, r, v, orbit):
+        """Σ base accelerations (k, 3) [m/s²]."""
+        acc = self.base[0].acceleration(t, r, v, orbit)
+        for term in self.base[1:]:
+            acc = acc + term.acceleration(t, r, v, orbit)
+        return acc
+
+    def acceleration(self, t, r, v, orbit):
+        return self.scale * self.scale_partial(t, r, v, orbit)
+
+    def partials(self, t, r, v, orbit):
+        jr, jv = None, None
+        for term in self.base:
+            a, b = term.partials(t, r, v, orbit)
+            jr = a if jr is None else jr + a
+            if b is not None:
+                jv = b if jv is None else jv + b
+        return self.scale * jr, (None if jv is None else self.scale * jv)
+
+
+class HillParameterDynamics:
+    """DynamicsModel (n = 6 + k) of [r, v, p] in a Hill frame, p ⊂ (C_SRP, R, μ) estimated.
+
+    orbit: the frame's orbit (``state(t) -> OrbitState``); gravity_terms: acceleration terms
+    linear in μ, evaluated at the nominal ``gravity_mu_m3s2`` μ₀ and scaled by μ/μ₀ (point
+    mass, C20/C22, a spherical-harmonic field); srp_terms: SRP terms at C_SRP = 1, scaled by
+    C_SRP; fixed_terms: everything without an estimated parameter (solar tide, thrust, ...).
+    estimated: names from :data:`PARAMETER_NAMES`; the state holds them after [r, v] in
+    PARAMETER_NAMES order whatever the order given. A parameter not estimated keeps its
+    nominal value (C_SRP = 1, μ = μ₀). R has no dynamics (only the camera sees it).
+
+    Variational equations of the 6 × n block Ψ = ∂(r, v)(t)/∂(r, v, p)(t0)::
+
+        Ψ̇ = A Ψ + [0₆ₓ₆ | B],  B = [∂a/∂p] below three zero rows,
+        ∂a/∂C_SRP = Σ SRP terms at C_SRP = 1,  ∂a/∂R = 0,  ∂a/∂μ = a_grav(μ₀)/μ₀,
+
+    Φ = [Ψ; 0 I]. ``propagate_many`` integrates all states (each with its own parameters) in
+    one solve_ivp call, as :meth:`HillFrameDynamics.propagate_many`. rtol / atol: DOP853.
+    """
+
+    def __init__(self, orbit, gravity_terms, gravity_mu_m3s2, srp_terms=(), fixed_terms=(),
+                 estimated=PARAMETER_NAMES, rtol=1e-10, atol=1e-12):
+        unknown = sorted(set(estimated) - set(PARAMETER_NAMES))
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; estimable: {list(PARAMETER_NAMES)}")
+        self.estimated = tuple(p for p in PARAMETER_NAMES if p in estimated)
+        self.gravity_terms, self.srp_terms = tuple(gravity_terms), tuple(srp_terms)
+        if "mu" in self.estimated and not self.gravity_terms:
+            raise ValueError("estimating mu needs at least one gravity term")
+        if "c_srp" in self.estimated and not self.srp_terms:
+            raise ValueError("estimating c_srp needs an SRP term in the dynamics")
+        if not gravity_mu_m3s2 > 0:
+            raise ValueError(f"gravity_mu_m3s2 must be > 0, got {gravity_mu_m3s2!r}")
+        self.orbit = orbit
+        self.mu0 = float(gravity_mu_m3s2)
+        self.fixed_terms = tuple(fixed_terms)
+        self.rtol, self.atol = float(rtol), float(atol)
+        self.n = 6 + len(self.estimated)
+        #: state index of each estimated parameter
+        self.index = {p: 6 + i for i, p in enumerate(self.estimated)}
+        self._core = HillFrameDynamics(orbit, self.fixed_terms, self.rtol, self.atol)
+
+    def with_terms(self, *extra_terms) -> "HillParameterDynamics":
+        """A copy with more fixed acceleration terms (e.g. a ConstantAcceleration thrust)."""
+        return HillParameterDynamics(self.orbit, self.gravity_terms, self.mu0, self.srp_terms,
+                                     self.fixed_terms + tuple(extra_terms), self.estimated,
+                                     self.rtol, self.atol)
+
+    # ------------------------------------------------------------------ parameters
+    def _scales(self, X):
+        """(C_SRP (k,), μ/μ₀ (k,)) of states X (k, n)."""
+        one = np.ones(len(X))
+        c = X[:, self.index["c_srp"]] if "c_srp" in self.index else one
+        g = X[:, self.index["mu"]] / self.mu0 if "mu" in self.index else one
+        return c, g
+
+    def hill_dynamics(self, x) -> HillFrameDynamics:
+        """The 6-state HillFrameDynamics with x's C_SRP and μ (e.g. what guidance targets)."""
+        c, g = self._scales(np.asarray(x, float).reshape(1, self.n))
+        terms = [ScaledTerm(self.gravity_terms, g[0])]
+        if self.srp_terms:
+            terms.append(ScaledTerm(self.srp_terms, c[0]))
+        return HillFrameDynamics(self.orbit, terms + list(self.fixed_terms), self.rtol, self.atol)
+
+    def _unit_accelerations(self, t, r, v, orbit):
+        """(a_grav(μ₀) (k, 3), a_srp(C_SRP = 1) (k, 3)) [m/s²]."""
+        ag = ScaledTerm(self.gravity_terms).scale_partial(t, r, v, orbit) \
+            if self.gravity_terms else np.zeros_like(r)
+        asrp = ScaledTerm(self.srp_terms).scale_partial(t, r, v, orbit) \
+            if self.srp_terms else np.zeros_like(r)
+        return ag, asrp
+
+    def parameter_partials(self, t, X) -> np.ndarray:
+        """∂a/∂p (k, 3, n − 6) [m/s² per unit of each estimated parameter], states X (k, n)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        r, v = X[:, :3], X[:, 3:6]
+        ag, asrp = self._unit_accelerations(t, r, v, self.orbit.state(t))
+        cols = {"c_srp": asrp, "radius": np.zeros_like(r), "mu": ag / self.mu0}
+        return np.stack([cols[p] for p in self.estimated], axis=2) if self.estimated \
+            else np.zeros((len(X), 3, 0))
+
+    # ------------------------------------------------------------------ right-hand side
+    def acceleration(self, t, X) -> np.ndarray:
+        """r̈ (k, 3) [m/s²] of states X (k, n), each with its own parameters."""
+        X = np.atleast_2d(np.asarray(X, float))
+        r, v = X[:, :3], X[:, 3:6]
+        c, g = self._scales(X)
+        ag, asrp = self._unit_accelerations(t, r, v, self.orbit.state(t))
+        return self._core.acceleration(t, X[:, :6]) + g[:, None] * ag + c[:, None] * asrp
+
+    def jacobian(self, t, x) -> np.ndarray:
+        """Continuous-time A = ∂Ẋ/∂X (n, n) at one state x (n,)."""
+        x = np.asarray(x, float).reshape(self.n)
+        a = np.zeros((self.n, self.n))
+        a[:6, :6] = self.hill_dynamics(x).jacobian(t, x[:6])
+        a[3:6, 6:] = self.parameter_partials(t, x[None, :])[0]
+        return a
+
+    def _derivative(self, t, X):
+        out = np.zeros_like(X)
+        out[:, :3] = X[:, 3:6]
+        out[:, 3:6] = self.acceleration(t, X)
+        return out
+
+    def _solve(self, fun, y0, t0, t1):
+        sol = solve_ivp(fun, (float(t0), float(t1)), y0, method="DOP853", rtol=self.rtol,
+                        atol=self.atol)
+        if sol.status < 0:
+            raise RuntimeError(f"Hill-frame parameter-state integration failed: {sol.message}")
+        return sol.y[:, -1]
+
+    # ------------------------------------------------------------------ DynamicsModel
+    def propagate(self, x, t0, t1) -> np.ndarray:
+        """X (n,) at t1 from X at t0 [s] (parameters constant)."""
+        return self.propagate_many(np.asarray(x, float).reshape(1, self.n), t0, t1)[0]
+
+    def propagate_many(self, X, t0, t1) -> np.ndarray:
+        """(k, n) -> (k, n), all states stacked in one solve_ivp call."""
+        X = np.array(X, float).reshape(-1, self.n)
+        if t1 == t0:
+            return X
+        k = len(X)
+        par = X[:, 6:]
+
+        def fun(t, y):
+            s = np.hstack([y.reshape(k, 6), par])
+            return self._derivative(t, s)[:, :6].ravel()
+
+        X[:, :6] = self._solve(fun, X[:, :6].ravel(), t0, t1).reshape(k, 6)
+        return X
+
+    def propagate_stm(self, x, t0, t1):
+        """(X(t1) (n,), Φ(t1, t0) (n, n)) from the 6 + 6n variational equations."""
+        x = np.asarray(x, float).reshape(self.n)
+        if t1 == t0:
+            return x.copy(), np.eye(self.n)
+        dyn = self.hill_dynamics(x)
+        n = self.n
+
+        def fun(t, y):
+            s = y[:6]
+            psi = y[6:].reshape(6, n)
+            dpsi = dyn.jacobian(t, s) @ psi
+            if n > 6:
+                dpsi[3:6, 6:] += self.parameter_partials(t, np.append(s, x[6:])[None, :])[0]
+            return np.concatenate([dyn.derivative(t, s), dpsi.ravel()])
+
+        psi0 = np.eye(6, n)
+        y = self._solve(fun, np.concatenate([x[:6], psi0.ravel()]), t0, t1)
+        out = x.copy()
+        out[:6] = y[:6]
+        phi = np.eye(n)
+        phi[:6] = y[6:].reshape(6, n)
+        return out, phi
+
+
+def parameter_dynamics_from_hill(dynamics: HillFrameDynamics, mu_m3s2, estimated,
+                                 ) -> HillParameterDynamics:
+    """:class:`HillParameterDynamics` of a body's uncontrolled Hill-frame dynamics.
+
+    dynamics: e.g. ``SmallBody.hill_dynamics``; its point-mass, C20/C22 and body-fixed
+    (spherical-harmonic) terms become the μ-scaled gravity at the body's μ₀ = ``mu_m3s2``
+    [m³/s²] (``SmallBody.gm``), its SRP terms the C_SRP-scaled SRP, the rest (solar tide)
+    fixed terms. ValueError if an estimated parameter has no term to act on.
+    """
+    grav = [t for t in dynamics.terms if isinstance(t, GRAVITY_TERMS)]
+    srp = [t for t in dynamics.terms if isinstance(t, SRP_TERMS)]
+    fixed = [t for t in dynamics.terms if not isinstance(t, GRAVITY_TERMS + SRP_TERMS)]
+    if "c_srp" in estimated and not srp:
+        raise ValueError("cannot estimate c_srp: the body's Hill dynamics has no SRP term "
+                         "(set body.srp_accel_1au_m_s2 > 0)")
+    return HillParameterDynamics(dynamics.orbit, grav, mu_m3s2, srp, fixed, estimated,
+                                 dynamics.rtol, dynamics.atol)
+
+
 class ParameterStateDynamics:
     """DynamicsModel (n = 13) of X = [r, v, C_SRP, R, μ, ΔV_i, τ_i] in a Hill frame.
 
@@ -109,49 +334,37 @@ class ParameterStateDynamics:
     srp_accel_1au_m_s2: cannonball P0 (1 + ρ) A/M at 1 AU [m/s²], scaled by the state's C_SRP;
     fixed_terms: further :class:`~gnc_nodes.models.hill.AccelerationTerm` with no estimated
     parameter (solar tide, a third-body gravity gradient, ...); rtol / atol: DOP853 tolerances
-    (atol in m, m/s and STM units). The flow of sigma points (``propagate_many``) loops over
-    ``propagate``.
+    (atol in m, m/s and STM units). gravity: terms linear in μ at ``gravity_mu_m3s2`` μ₀
+    (default: the point mass, :class:`EstimatedPointMass` at μ₀ = 1), scaled by the state's
+    μ/μ₀. The coasts are those of :class:`HillParameterDynamics` with all three parameters;
+    the flow of sigma points (``propagate_many``) loops over ``propagate``.
     """
 
     n = STATE_DIM
     slots = SLOTS
 
-    def __init__(self, orbit, srp_accel_1au_m_s2, fixed_terms=(), rtol=1e-10, atol=1e-12):
+    def __init__(self, orbit, srp_accel_1au_m_s2, fixed_terms=(), rtol=1e-10, atol=1e-12,
+                 gravity=None, gravity_mu_m3s2=1.0):
         self.orbit = orbit
         self.srp_accel_1au = float(srp_accel_1au_m_s2)
         self.fixed_terms = tuple(fixed_terms)
         self.rtol, self.atol = float(rtol), float(atol)
+        self.gravity = (EstimatedPointMass(1.0),) if gravity is None else tuple(gravity)
+        self.coast_dynamics = HillParameterDynamics(
+            orbit, self.gravity, 1.0 if gravity is None else gravity_mu_m3s2,
+            (CannonballSRP(self.srp_accel_1au),), self.fixed_terms, PARAMETER_NAMES,
+            self.rtol, self.atol)
 
     # ------------------------------------------------------------------ 6-state views
     def hill_dynamics(self, x) -> HillFrameDynamics:
         """The 6-state HillFrameDynamics with x's C_SRP and μ (what guidance targets with)."""
-        x = np.asarray(x, float)
-        return HillFrameDynamics(self.orbit, self._terms(x[CSRP_INDEX], x[MU_INDEX]),
-                                 self.rtol, self.atol)
-
-    def _terms(self, c_srp, mu):
-        return (EstimatedPointMass(mu), CannonballSRP(self.srp_accel_1au, scale=c_srp),
-                *self.fixed_terms)
+        return self.coast_dynamics.hill_dynamics(np.asarray(x, float)[:9])
 
     def jacobian(self, t, x) -> np.ndarray:
         """Continuous-time A = ∂Ẋ/∂X (13, 13) between burns (ΔV, τ columns zero)."""
-        x = np.asarray(x, float)
-        dyn = self.hill_dynamics(x)
         a = np.zeros((self.n, self.n))
-        a[:6, :6] = dyn.jacobian(t, x[:6])
-        a[3:6, 6:9] = self._parameter_partials(dyn, t, x[:6][None, :])[0]
+        a[:9, :9] = self.coast_dynamics.jacobian(t, np.asarray(x, float)[:9])
         return a
-
-    @staticmethod
-    def _parameter_partials(dyn, t, x6):
-        """(k, 3, 3): ∂a/∂(C_SRP, R, μ) for states (k, 6)."""
-        orbit = dyn.orbit.state(t)
-        r, v = x6[:, :3], x6[:, 3:]
-        pm, srp = dyn.terms[0], dyn.terms[1]
-        out = np.zeros((len(x6), 3, 3))
-        out[:, :, 0] = srp.scale_partial(t, r, v, orbit)
-        out[:, :, 2] = pm.mu_partial(t, r, v, orbit)
-        return out
 
     # ------------------------------------------------------------------ coasts
     def _coast(self, x, t0, t1, with_stm):
@@ -159,31 +372,13 @@ class ParameterStateDynamics:
         x = np.asarray(x, float)
         if t1 == t0:
             return x.copy(), (np.eye(self.n) if with_stm else None)
-        dyn = self.hill_dynamics(x)
-        if not with_stm:
-            out = x.copy()
-            out[:6] = dyn.propagate(x[:6], t0, t1)
-            return out, None
-
-        def fun(t, y):
-            s = y[:6]
-            psi = y[6:].reshape(6, _N_SENS)
-            jac = dyn.jacobian(t, s)
-            dpsi = jac @ psi
-            dpsi[3:6, 6:9] += self._parameter_partials(dyn, t, s[None, :])[0]
-            return np.concatenate([dyn.derivative(t, s), dpsi.ravel()])
-
-        psi0 = np.zeros((6, _N_SENS))
-        psi0[:, :6] = np.eye(6)
-        sol = solve_ivp(fun, (float(t0), float(t1)), np.concatenate([x[:6], psi0.ravel()]),
-                        method="DOP853", rtol=self.rtol, atol=self.atol)
-        if sol.status < 0:
-            raise RuntimeError(f"13-state integration failed: {sol.message}")
-        y = sol.y[:, -1]
         out = x.copy()
-        out[:6] = y[:6]
+        if not with_stm:
+            out[:6] = self.hill_dynamics(x).propagate(x[:6], t0, t1)
+            return out, None
+        out[:9], phi9 = self.coast_dynamics.propagate_stm(x[:9], t0, t1)
         phi = np.eye(self.n)
-        phi[:6, :_N_SENS] = y[6:].reshape(6, _N_SENS)
+        phi[:9, :9] = phi9
         return out, phi
 
     def _flow(self, x, t0, t1, with_stm):
