@@ -36,8 +36,7 @@ from gnc_nodes.analysis import scoring
 from gnc_nodes.analysis.bag_reader import (EstimateData, TruthData, _estimates, _truth,
                                            decode_run, resolve_bag_path)
 from gnc_nodes.flight.frame_navigation import (SENSOR_KINDS, STATE_NAMES, FrameNavigator,
-                                               NavigatorConfig, coerce_parameter,
-                                               measurements_from_batch)
+                                               NavigatorConfig, measurements_from_batch)
 from gnc_nodes.models.body import SmallBody, make_body
 from gnc_nodes.models.thrust import command_thrust
 from gnc_nodes.nodes.params import BODY_PARAMETERS  # plain dict; the module imports no rclpy
@@ -367,7 +366,6 @@ def apply_filter_overrides(config: NavigatorConfig, overrides) -> NavigatorConfi
             if not sep or not key.strip():
                 raise ReplayError(f"filter override {item!r}: expected param=value")
             items.append((key.strip(), _parse_value(text)))
-    defaults = NavigatorConfig()
     values = dataclasses.asdict(config)
     for key, value in items:
         name = key.removeprefix("nav_filter.")
@@ -375,7 +373,7 @@ def apply_filter_overrides(config: NavigatorConfig, overrides) -> NavigatorConfi
             raise ReplayError(f"unknown nav_filter parameter {name!r}; valid: "
                               f"{', '.join(FILTER_PARAMETERS)}")
         try:
-            values[name] = coerce_parameter(name, value, getattr(defaults, name))
+            values[name] = NavigatorConfig.coerce(name, value)
         except ValueError as exc:
             raise ReplayError(str(exc)) from None
     new = NavigatorConfig(**values)
@@ -398,7 +396,8 @@ def body_from_params(body_params: dict) -> SmallBody:
 class ReplayResult:
     """Per-frame estimates of an offline replay: the content of the NavEstimate messages.
 
-    x (n, 6) [m, m/s] and P (n, 6, 6) at t (frame ends); one row per measurement update
+    x (n, k) [m, m/s, then any estimated parameters, SI] and P (n, k, k) at t (frame
+    ends), state names ``state_names``; one row per measurement update
     in processing order in the ``update_*`` arrays (``update_sensor`` is the measurement
     kind, ``altimeter`` / ``optical``, as in NavEstimate.update_sensor); ``counts`` the
     final cumulative {kind: {accepted, rejected_gate, rejected_invalid}}.
@@ -457,8 +456,9 @@ def offline_replay(inputs: ReplayInputs, config: NavigatorConfig, body, n_frames
     per_sensor = [inputs.measurements[s] for s in nav.sensors]
     frames, t_start, t_end, thrust = (inputs.frame.tolist(), inputs.t_start.tolist(),
                                       inputs.t_end.tolist(), inputs.thrust)
-    xs = np.empty((n, 6))
-    Ps = np.empty((n, 6, 6))
+    dim = len(nav.state_names)
+    xs = np.empty((n, dim))
+    Ps = np.empty((n, dim, dim))
     results = []
     n_per_frame = []
     t_wall = time.perf_counter()
@@ -486,7 +486,7 @@ def offline_replay(inputs: ReplayInputs, config: NavigatorConfig, body, n_frames
         config=config, frame=inputs.frame[:n].copy(), t=inputs.t_end[:n].copy(), x=xs, P=Ps,
         update_frame=np.repeat(inputs.frame[:n], n_per_frame), update_sensor=u_sensor,
         update_time=u_time, update_nis=u_nis, update_dof=u_dof, update_accepted=u_acc,
-        counts=counts, wall_time_s=wall)
+        counts=counts, wall_time_s=wall, state_names=list(nav.state_names))
 
 
 # --------------------------------------------------------------------------- scoring

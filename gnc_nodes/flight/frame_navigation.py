@@ -16,7 +16,10 @@ A body flown in the asteroid Hill frame (``body.frame == "hill"``, the Vetrisano
 Apophis benchmark) gets :class:`~gnc_nodes.flight.hill_filters.HillFilter` instead, for every
 ``filter_type``: the library estimator on the non-linear Hill-frame dynamics with the
 feature camera's range and angles (sensor ``feature_camera``) and/or the centroid camera's
-direction and apparent size (sensor ``centroid_camera``, Takahashi 2022 §5.1).
+direction and apparent size (sensor ``centroid_camera``, Takahashi 2022 §5.1). There the
+filter may also estimate the parameters C_SRP, R and μ (``estimate_parameters``, Takahashi
+2022 §3.1): the state is then [x, y, z, vx, vy, vz] followed by the estimated ones among
+``c_srp`` [-], ``radius`` [m], ``mu`` [m³/s²], in that order (:attr:`FrameNavigator.state_names`).
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gnc_nodes.estimation.parameter_state import PARAMETER_NAMES
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
 from gnc_nodes.flight.hill_filters import CENTROID, DELTA_V, RANGE_ANGLES, HillFilter
 from gnc_nodes.flight.hover_filters import HoverFilter
@@ -115,6 +119,11 @@ def coerce_parameter(name: str, value, default):
     return value
 
 
+#: item type of the NavigatorConfig lists that default to empty (ROS parameters declare
+#: those by type: an empty default says nothing about it)
+ITEM_TYPES = {"estimate_parameters": str, "parameter_sigma": float, "initial_parameters": float}
+
+
 @dataclass
 class NavigatorConfig:
     """The nav_filter parameters that define the estimator (ROS parameter names)."""
@@ -135,14 +144,27 @@ class NavigatorConfig:
     # (default 35, notes §2.9), or a fixed rho >= 0; hinf_rho < 0 selects the adaptive rule.
     hinf_alpha_inf: float = 35.0
     hinf_rho: float = -1.0
+    # Parameters estimated after [r, v] (body.frame "hill" only; Takahashi 2022 §3.1): any
+    # subset of PARAMETER_NAMES, state order c_srp, radius, mu whatever the order here;
+    # parameter_sigma: prior 1σ and initial_parameters: the filter's initial values, one per
+    # entry of estimate_parameters in its order, SI (c_srp [-], radius [m], mu [m³/s²]).
+    estimate_parameters: list[str] = field(default_factory=list)
+    parameter_sigma: list[float] = field(default_factory=list)
+    initial_parameters: list[float] = field(default_factory=list)
 
     @classmethod
     def from_parameters(cls, params: dict) -> "NavigatorConfig":
         """Config from a parameter mapping (extra keys ignored), each value coerced to the
         field's type by :func:`coerce_parameter`."""
-        defaults = cls()
-        return cls(**{name: coerce_parameter(name, params[name], getattr(defaults, name))
-                      for name in vars(defaults) if name in params})
+        return cls(**{name: cls.coerce(name, params[name])
+                      for name in vars(cls()) if name in params})
+
+    @classmethod
+    def coerce(cls, name: str, value):
+        """``value`` of field ``name`` converted to the field's type (:func:`coerce_parameter`;
+        the empty-list fields by their :data:`ITEM_TYPES`)."""
+        example = [ITEM_TYPES[name]()] if name in ITEM_TYPES else getattr(cls(), name)
+        return coerce_parameter(name, value, example)
 
     def validate(self) -> None:
         if self.filter_type not in FILTER_TYPES:
@@ -161,13 +183,30 @@ class NavigatorConfig:
                 and math.isfinite(self.ukf_beta)):
             raise ValueError(f"ukf_alpha must be > 0 and ukf_beta finite; got "
                              f"{self.ukf_alpha!r}, {self.ukf_beta!r}")
-        if not self.ukf_kappa > -len(STATE_NAMES) or not math.isfinite(self.ukf_kappa):
-            raise ValueError(f"ukf_kappa must be > -{len(STATE_NAMES)} (n + kappa > 0); "
+        n = len(STATE_NAMES) + len(self.estimate_parameters)
+        if not self.ukf_kappa > -n or not math.isfinite(self.ukf_kappa):
+            raise ValueError(f"ukf_kappa must be > -{n} (n + kappa > 0, n = {n} states); "
                              f"got {self.ukf_kappa!r}")
         if not self.hinf_alpha_inf > 1 or not math.isfinite(self.hinf_alpha_inf):
             raise ValueError(f"hinf_alpha_inf must be > 1; got {self.hinf_alpha_inf!r}")
         if not math.isfinite(self.hinf_rho):
             raise ValueError(f"hinf_rho must be finite (< 0: adaptive); got {self.hinf_rho!r}")
+        est = self.estimate_parameters
+        unknown = sorted(set(est) - set(PARAMETER_NAMES))
+        if unknown or len(set(est)) != len(est):
+            raise ValueError(f"estimate_parameters {est}: expected distinct names from "
+                             f"{list(PARAMETER_NAMES)}")
+        if len(self.parameter_sigma) != len(est) or len(self.initial_parameters) != len(est):
+            raise ValueError(f"parameter_sigma ({len(self.parameter_sigma)}) and "
+                             f"initial_parameters ({len(self.initial_parameters)}) need one "
+                             f"value per estimated parameter ({len(est)}: {est})")
+        if not all(s > 0 and math.isfinite(s) for s in self.parameter_sigma) \
+                or not all(math.isfinite(v) for v in self.initial_parameters):
+            raise ValueError(f"parameter_sigma must be > 0 and finite, initial_parameters "
+                             f"finite; got {self.parameter_sigma}, {self.initial_parameters}")
+        if "radius" in est and "centroid_camera" not in self.sensors:
+            raise ValueError("estimate_parameters: radius is seen only by the centroid camera's "
+                             "apparent size; add centroid_camera to sensors")
 
     def estimator_options(self) -> dict:
         """Keyword arguments of :func:`gnc_nodes.estimation.make_estimator` for filter_type."""
@@ -195,9 +234,21 @@ class FrameNavigator:
         config.validate()
         self.config = config
         self.sensors = list(config.sensors)
-        sig = np.asarray(config.initial_sigma, float)
-        x0, P0 = np.asarray(config.initial_state, float), np.diag(sig**2)
+        # state order: [r, v], then the estimated parameters in PARAMETER_NAMES order
+        given = dict(zip(config.estimate_parameters,
+                         zip(config.initial_parameters, config.parameter_sigma)))
+        parameters = [p for p in PARAMETER_NAMES if p in given]
+        #: names of the state elements (NavEstimate.state_names)
+        self.state_names = STATE_NAMES + parameters
+        sig = np.concatenate([np.asarray(config.initial_sigma, float),
+                              [given[p][1] for p in parameters]])
+        x0 = np.concatenate([np.asarray(config.initial_state, float),
+                             [given[p][0] for p in parameters]])
+        P0 = np.diag(sig**2)
         frame = getattr(body, "frame", "body_fixed")
+        if parameters and frame != "hill":
+            raise ValueError(f"estimate_parameters {parameters}: only with body.frame 'hill' "
+                             f"(got {frame!r})")
         wrong = sorted(set(self.sensors) - set(FRAME_SENSORS.get(frame, ())))
         if wrong:
             raise ValueError(f"sensors {wrong} cannot be used with body.frame {frame!r}; "
@@ -211,6 +262,7 @@ class FrameNavigator:
                                      gate_sigma=config.gate_sigma, t0=config.start_time_s,
                                      body_radius_m=body.mean_radius_m,
                                      kinds=tuple(SENSOR_KINDS[s] for s in self.sensors),
+                                     parameters=parameters, body_mu_m3s2=body.gm,
                                      **config.estimator_options())
         elif config.filter_type == "ekf":
             self.filter = HoverEKF(body.gravity, body.spin_rate, x0, P0, config.accel_noise_psd,

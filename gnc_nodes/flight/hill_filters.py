@@ -27,6 +27,17 @@ filter behind the interface :class:`~gnc_nodes.flight.frame_navigation.FrameNavi
   (:class:`CentroidTangentModel`: the direction's two log-map angles about the predicted
   one, as the hover optical update, and the size R/r; R = σ_θ² I₃), which equals the
   4-vector Kalman update to first order and makes the NIS gate and statistics exact;
+* parameters (``estimate_parameters``, Takahashi 2022 §3.1 Eq. 5.17, notes §3.1): any subset
+  of (C_SRP, R, μ) appended to the state after [r, v] in that order
+  (:data:`~gnc_nodes.estimation.parameter_state.PARAMETER_NAMES`), constant (zero dynamics,
+  no process noise). The Hill dynamics become
+  :class:`~gnc_nodes.estimation.parameter_state.HillParameterDynamics` of the body's own
+  terms: C_SRP scales the SRP term, μ/μ₀ the gravity terms (the body's spherical-harmonic
+  field is linear in μ, ∂a/∂μ = a_grav/μ₀), R enters only the centroid size R/r
+  (∂Y2/∂R = 1/r, Eq. 5.4); the STM carries the parameter columns. The measured-ΔV insertion
+  below is unchanged (G has zero parameter rows). The thesis's (ΔV, τ) slot is not a state
+  element here: the graph's burns are finite arcs of the commanded thrust and the reading
+  arrives at the burn end, so the insertion corrects the flown arc instead;
 * estimator: any of :func:`gnc_nodes.estimation.make_estimator` ("ekf", "ukf", "ehf", "uhf"),
   χ² innovation gate at the probability of a two-sided ``gate_sigma``-σ interval (as the
   hovering filters), invalid (NaN, non-positive sigma, innovation covariance not positive
@@ -44,6 +55,7 @@ from typing import Sequence
 import numpy as np
 
 from gnc_nodes.estimation import make_estimator, snc_q
+from gnc_nodes.estimation.parameter_state import PARAMETER_NAMES, parameter_dynamics_from_hill
 from gnc_nodes.flight.hover_ekf import FilterStats, Measurement, UpdateResult
 from gnc_nodes.flight.hover_filters import LibraryFilter, OpticalModel, gate_probability
 from gnc_nodes.estimation.models import MeasurementBase
@@ -53,7 +65,7 @@ from gnc_nodes.models.hill import ConstantAcceleration
 from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
 __all__ = ["RANGE_ANGLES", "CENTROID", "DELTA_V", "ThrustedHillDynamics", "CentroidTangentModel",
-           "HillFilter"]
+           "LeadingStateModel", "HillFilter"]
 
 #: measurement kind of the feature camera + LIDAR: value [range m, azimuth rad, elevation rad]
 #: (3,), sigma (range_sigma_m, angle_sigma_rad)
@@ -66,19 +78,20 @@ DELTA_V = "delta_v"
 
 
 class ThrustedHillDynamics:
-    """DynamicsModel (n = 6): Hill-frame dynamics with a piecewise-constant thrust.
+    """DynamicsModel (n = base.n): Hill-frame dynamics with a piecewise-constant thrust.
 
-    base: :class:`~gnc_nodes.models.hill.HillFrameDynamics` (uncontrolled); schedule: the
+    base: :class:`~gnc_nodes.models.hill.HillFrameDynamics` (uncontrolled, n = 6) or
+    :class:`~gnc_nodes.estimation.parameter_state.HillParameterDynamics` (n = 6 + k, the
+    thrust acts on the same [r, v]); schedule: the
     frame's :class:`~gnc_nodes.models.thrust.ThrustSchedule` (open loop + burns, Hill axes,
     m/s²). Each propagation is split at the on/off times inside it; a piece with thrust is
     integrated with ``base.with_terms(ConstantAcceleration(acc))``, a piece without with
     ``base`` itself (so a coasting frame is exactly the uncontrolled model). STMs compose.
     """
 
-    n = 6
-
     def __init__(self, base, schedule: ThrustSchedule | None = None):
         self.base = base
+        self.n = int(base.n)
         self.schedule = ThrustSchedule() if schedule is None else schedule
 
     def _pieces(self, t0, t1):
@@ -92,7 +105,7 @@ class ThrustedHillDynamics:
 
     def propagate(self, x, t0: float, t1: float) -> np.ndarray:
         self._check(t0, t1)
-        x = np.asarray(x, float).reshape(6).copy()
+        x = np.asarray(x, float).reshape(self.n).copy()
         for ta, tb, dyn in self._pieces(t0, t1):
             x = dyn.propagate(x, ta, tb)
         return x
@@ -106,8 +119,8 @@ class ThrustedHillDynamics:
 
     def propagate_stm(self, x, t0: float, t1: float):
         self._check(t0, t1)
-        x = np.asarray(x, float).reshape(6).copy()
-        phi = np.eye(6)
+        x = np.asarray(x, float).reshape(self.n).copy()
+        phi = np.eye(self.n)
         for ta, tb, dyn in self._pieces(t0, t1):
             x, phi_piece = dyn.propagate_stm(x, ta, tb)
             phi = phi_piece @ phi
@@ -117,14 +130,21 @@ class ThrustedHillDynamics:
 class CentroidTangentModel(MeasurementBase):
     """Centroid image as 3 coordinates: the log-map angles (2) of the spacecraft direction r̂
     about a reference direction (:class:`~gnc_nodes.flight.hover_filters.OpticalModel`; the
-    camera's −r̂ flipped) and the apparent size R/|r| (Takahashi Eq. 5.1), on the 6-state
-    with R = ``radius_m`` known. ``coordinates(z)`` maps an image z = [−r̂ (3), R/r]."""
+    camera's −r̂ flipped) and the apparent size R/|r| (Takahashi Eq. 5.1), on a state
+    [r, v, ...] of dimension n: R = ``radius_m`` known, or (``radius_index``) the state's
+    estimated R [m] (∂Y2/∂R = 1/r, Eq. 5.4). ``coordinates(z)`` maps an image
+    z = [−r̂ (3), R/r]."""
 
     m = 3
 
-    def __init__(self, u_ref, radius_m):
+    def __init__(self, u_ref, radius_m, radius_index=None, n=6):
         self.direction = OpticalModel(u_ref)
         self.radius = float(radius_m)
+        self.radius_index = radius_index
+        self.n = int(n)
+
+    def _radius(self, x):
+        return self.radius if self.radius_index is None else float(x[self.radius_index])
 
     def coordinates(self, z) -> np.ndarray:
         z = np.asarray(z, float)
@@ -132,17 +152,42 @@ class CentroidTangentModel(MeasurementBase):
 
     def h(self, x):
         x = np.asarray(x, float)
-        return np.append(self.direction.h(x), self.radius / np.linalg.norm(x[:3]))
+        return np.append(self.direction.h(x), self._radius(x) / np.linalg.norm(x[:3]))
 
     def h_many(self, X):
         return np.array([self.h(x) for x in np.asarray(X, float)]).reshape(-1, 3)
 
     def jacobian(self, x):
-        r = np.asarray(x, float)[:3]
+        x = np.asarray(x, float)
+        r = x[:3]
         rn = float(np.linalg.norm(r))
-        J = np.zeros((3, 6))
-        J[:2] = self.direction.jacobian(x)
-        J[2, :3] = -self.radius * r / rn**3          # Eq. 5.3
+        J = np.zeros((3, self.n))
+        J[:2, :6] = self.direction.jacobian(x[:6])
+        J[2, :3] = -self._radius(x) * r / rn**3      # Eq. 5.3
+        if self.radius_index is not None:
+            J[2, self.radius_index] = 1.0 / rn       # Eq. 5.4
+        return J
+
+
+class LeadingStateModel(MeasurementBase):
+    """A measurement model of [r, v] (n = 6) on a longer state [r, v, p] (n > 6): h, the
+    residual (angle wrapping) and the Jacobian of ``model`` on x[:6], zero parameter columns."""
+
+    def __init__(self, model, n):
+        self.model, self.n, self.m = model, int(n), model.m
+
+    def h(self, x):
+        return self.model.h(np.asarray(x, float)[:6])
+
+    def h_many(self, X):
+        return self.model.h_many(np.asarray(X, float)[:, :6])
+
+    def residual(self, z, z_hat):
+        return self.model.residual(z, z_hat)
+
+    def jacobian(self, x):
+        J = np.zeros((self.m, self.n))
+        J[:, :6] = self.model.jacobian(np.asarray(x, float)[:6])
         return J
 
 
@@ -153,8 +198,13 @@ class HillFilter(LibraryFilter):
     :class:`~gnc_nodes.models.hill.HillFrameDynamics` (``SmallBody.hill_dynamics``);
     ellipsoid: the onboard shape (body frame, :class:`~gnc_nodes.models.shape.Ellipsoid`) for
     the range model; spin_rate [rad/s]: the body turns about Hill +z, aligned at
-    t = spin_angle_at_epoch_rad = 0 (:func:`gnc_nodes.models.hill.body_rotation`); x0 (6,),
-    P0 (6, 6) [m, m/s] at t0 [s]; accel_noise_psd q [m²/s³]; gate_sigma: n-σ-equivalent χ²
+    t = spin_angle_at_epoch_rad = 0 (:func:`gnc_nodes.models.hill.body_rotation`); x0 (n,),
+    P0 (n, n) [m, m/s, then the parameters' SI units] at t0 [s], n = 6 + len(parameters);
+    parameters: estimated names from
+    :data:`~gnc_nodes.estimation.parameter_state.PARAMETER_NAMES` (``c_srp`` [-], ``radius``
+    [m], ``mu`` [m³/s²]; the state holds them in that order);
+    body_mu_m3s2: the nominal μ₀ of the dynamics' gravity terms (``SmallBody.gm``; required
+    with ``mu``); accel_noise_psd q [m²/s³]; gate_sigma: n-σ-equivalent χ²
     gate (None-gate above ~8.3 σ, :func:`~gnc_nodes.flight.hover_filters.gate_probability`);
     range_sigma [m], angle_sigma [rad]: used when a measurement carries no sigma;
     body_radius_m: the known radius R [m] of the centroid camera's size model (required with
@@ -171,14 +221,24 @@ class HillFilter(LibraryFilter):
     def __init__(self, filter_type: str, dynamics, ellipsoid, spin_rate, x0, P0, accel_noise_psd,
                  gate_sigma=5.0, t0=0.0, range_sigma=10.0, angle_sigma=1e-3,
                  spin_angle_at_epoch_rad=0.0, body_radius_m=None, kinds=(RANGE_ANGLES,),
-                 **options):
+                 parameters=(), body_mu_m3s2=None, **options):
         if RANGE_ANGLES in kinds and not hasattr(ellipsoid, "semi_axes"):
             raise ValueError("HillFilter needs an ellipsoid onboard shape for the range model, "
                              f"got {type(ellipsoid).__name__}")
         if not accel_noise_psd > 0:
             raise ValueError(f"accel_noise_psd must be > 0, got {accel_noise_psd!r}")
-        self.estimator = make_estimator(filter_type, np.asarray(x0, float).reshape(6),
-                                        np.asarray(P0, float).reshape(6, 6), **options)
+        unknown = sorted(set(parameters) - set(PARAMETER_NAMES))
+        if unknown or len(set(parameters)) != len(parameters):
+            raise ValueError(f"HillFilter parameters {list(parameters)}: expected distinct "
+                             f"names from {list(PARAMETER_NAMES)}")
+        self.parameters = tuple(p for p in PARAMETER_NAMES if p in parameters)
+        if "radius" in self.parameters and CENTROID not in kinds:
+            raise ValueError("HillFilter: estimating radius needs the centroid kind (only the "
+                             "centroid camera's apparent size R/r sees it)")
+        n = 6 + len(self.parameters)
+        self.n = n
+        self.estimator = make_estimator(filter_type, np.asarray(x0, float).reshape(n),
+                                        np.asarray(P0, float).reshape(n, n), **options)
         self.filter_type = self.estimator.name
         self.base_dynamics = dynamics
         self.ellipsoid = ellipsoid
@@ -195,7 +255,15 @@ class HillFilter(LibraryFilter):
             raise ValueError("HillFilter: the centroid kind needs body_radius_m "
                              "(SmallBody.mean_radius_m)")
         self.body_radius_m = None if body_radius_m is None else float(body_radius_m)
-        self.dynamics = ThrustedHillDynamics(dynamics)
+        if self.parameters:
+            if body_mu_m3s2 is None:
+                raise ValueError("HillFilter: estimating parameters needs body_mu_m3s2 "
+                                 "(SmallBody.gm), the nominal μ of the gravity terms")
+            self.base_dynamics = parameter_dynamics_from_hill(dynamics, float(body_mu_m3s2),
+                                                              self.parameters)
+        #: state index of each estimated parameter
+        self.parameter_index = {p: 6 + i for i, p in enumerate(self.parameters)}
+        self.dynamics = ThrustedHillDynamics(self.base_dynamics)
 
     # ------------------------------------------------------------------ time update
     def begin_frame(self, t_start, t_end, open_loop_acc, burns: Sequence[Burn] = ()):
@@ -208,8 +276,14 @@ class HillFilter(LibraryFilter):
                                              ThrustSchedule(open_loop_acc, burns))
 
     def process_noise(self, t0: float, t1: float) -> np.ndarray:
-        """SNC Q (6, 6) of the white acceleration over [t0, t1] (continuous model)."""
-        return snc_q(t1 - t0, self.accel_sigma, 3, "continuous")
+        """SNC Q (n, n) of the white acceleration over [t0, t1] (continuous model) on [r, v];
+        zero on the (constant) parameters."""
+        q6 = snc_q(t1 - t0, self.accel_sigma, 3, "continuous")
+        if self.n == 6:
+            return q6
+        q = np.zeros((self.n, self.n))
+        q[:6, :6] = q6
+        return q
 
     # ------------------------------------------------------------------ measurement update
     def update_centroid(self, t, z, sigma_theta) -> UpdateResult:
@@ -229,7 +303,8 @@ class HillFilter(LibraryFilter):
         if t < self._t:
             return self._reject(CENTROID, 3, "stale")
         self.predict_to(t)
-        model = CentroidTangentModel(optical_direction(self.estimator.x[:3]), self.body_radius_m)
+        model = CentroidTangentModel(optical_direction(self.estimator.x[:3]), self.body_radius_m,
+                                     self.parameter_index.get("radius"), self.n)
         return self._update(CENTROID, model.coordinates(z), model, np.eye(3) * s * s)
 
     def insert_delta_v(self, t, reading, sigma) -> UpdateResult:
@@ -240,7 +315,7 @@ class HillFilter(LibraryFilter):
         burn; at the burn end t [s] the state is corrected by δ = ΔV_measured − ΔV_commanded
         (the commanded burn acceleration integrated over that window of the frame's schedule): v += δ, r += δ·duration/2
         (exact for a constant acceleration error), and the covariance grows by G σ² Gᵀ with
-        G = [duration/2 I; I] — the measured ΔV's uncertainty replaces the execution error the
+        G = [duration/2 I; I; 0 (parameters)] — the measured ΔV's uncertainty replaces the execution error the
         filter did not model. Reported with NIS NaN and dof 3; invalid (non-finite, σ <= 0, a
         window outside the frame) or stale (t before the filter time) readings change nothing.
         """
@@ -261,7 +336,7 @@ class HillFilter(LibraryFilter):
                          self.dynamics.schedule.segments(start, start + duration)), np.zeros(3))
         commanded = commanded - self.dynamics.schedule.open_loop_acc * duration  # not metered
         delta = dv - commanded
-        G = np.vstack([0.5 * duration * np.eye(3), np.eye(3)])
+        G = np.vstack([0.5 * duration * np.eye(3), np.eye(3), np.zeros((self.n - 6, 3))])
         est = self.estimator
         est.x = est.x + G @ delta
         est.P = est.P + (s * s) * (G @ G.T)
@@ -284,6 +359,8 @@ class HillFilter(LibraryFilter):
             return self._reject(RANGE_ANGLES, 3, "stale")
         self.predict_to(t)
         model = RangeAnglesModel(self.ellipsoid, self.spin_rate, t, self.spin_angle0)
+        if self.n > 6:
+            model = LeadingStateModel(model, self.n)
         return self._update(RANGE_ANGLES, z, model, np.diag([rs * rs, as_ * as_, as_ * as_]))
 
     def process_batch(self, measurements: Sequence[Measurement]):

@@ -170,12 +170,12 @@ class LibraryFilter:
 
     @property
     def x(self):
-        """State estimate (6,) [m, m/s] at time ``t`` (copy)."""
+        """State estimate (n,) [m, m/s, then any estimated parameters] at time ``t`` (copy)."""
         return self.estimator.x.copy()
 
     @property
     def P(self):
-        """State covariance (6, 6) at time ``t`` (copy)."""
+        """State covariance (n, n) at time ``t`` (copy)."""
         return self.estimator.P.copy()
 
     @property

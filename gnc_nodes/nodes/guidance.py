@@ -93,8 +93,10 @@ class Guidance(LockstepNode):
         if tick.final:
             return  # nothing flies after the last frame
         est = inputs["estimate"]
-        x = np.frombuffer(est.state, dtype=np.float64)
-        P = np.frombuffer(est.covariance, dtype=np.float64).reshape(6, 6)
+        # [r, v] are the first six states; estimated parameters (c_srp, radius, mu) follow
+        n = len(est.state)
+        x = np.frombuffer(est.state, dtype=np.float64)[:6]
+        P = np.frombuffer(est.covariance, dtype=np.float64).reshape(n, n)[:6, :6]
         t_start = tick.t_end_s
         t_end = min(t_start + self.frame_length, self.t_final)
         nan = float("nan")

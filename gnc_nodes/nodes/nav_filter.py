@@ -8,14 +8,18 @@ gnc_nodes.flight.frame_navigation.FrameNavigator (also used by the offline repla
 ``filter_type`` parameter selects EKF, UKF, EHF or UHF, and every NavigatorConfig field is a
 parameter of this node. With ``body.frame: hill`` the state is the Hill-frame position and
 velocity, estimated from the feature camera's range and angles (sensors ``[feature_camera]``)
-or the centroid camera's direction and apparent size (``[centroid_camera]``).
+or the centroid camera's direction and apparent size (``[centroid_camera]``), optionally
+with the parameters ``estimate_parameters`` (c_srp, radius, mu) appended to the state.
 See docs/nodes.md.
 """
 from __future__ import annotations
 
 from gnc_msgs.msg import (AltimeterRangeArray, CentroidObservationArray, DeltaVMeasurementArray,
                           NavEstimate, OpticalObservationArray, RangeAnglesArray, ThrustCommand)
-from gnc_nodes.flight.frame_navigation import (STATE_NAMES, FrameEstimate, FrameNavigator,
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
+
+from gnc_nodes.flight.frame_navigation import (ITEM_TYPES, FrameEstimate, FrameNavigator,
                                                NavigatorConfig)
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, to_float_array
@@ -27,6 +31,7 @@ SENSOR_TOPICS = {  # sensor name -> (message type, topic relative to the namespa
     "centroid_camera": (CentroidObservationArray, "centroid_camera/observations"),
     "dv_meter": (DeltaVMeasurementArray, "dv_meter/measurements"),
 }
+EMPTY_LIST_TYPES = {str: Parameter.Type.STRING_ARRAY, float: Parameter.Type.DOUBLE_ARRAY}
 
 
 class NavFilter(LockstepNode):
@@ -36,6 +41,13 @@ class NavFilter(LockstepNode):
         defaults = NavigatorConfig()
         values = {}
         for name, default in vars(defaults).items():
+            if name in ITEM_TYPES:      # empty-list default: declare by type, unset = default
+                self.declare_parameter(name, EMPTY_LIST_TYPES[ITEM_TYPES[name]])
+                try:
+                    values[name] = self.get_parameter(name).value
+                except ParameterUninitializedException:
+                    values[name] = default
+                continue
             self.declare_parameter(name, default)
             values[name] = self.get_parameter(name).value
         self.navigator = FrameNavigator(NavigatorConfig.from_parameters(values), body)
@@ -56,7 +68,7 @@ class NavFilter(LockstepNode):
         msg.header.frame_id = self.frame_id
         msg.frame = est.frame
         msg.filter_type = self.navigator.config.filter_type
-        msg.state_names = STATE_NAMES
+        msg.state_names = list(self.navigator.state_names)
         msg.state = to_float_array(est.x)
         msg.covariance = to_float_array(est.P.ravel())
         msg.update_sensor = [m.sensor for m, _ in est.results]
