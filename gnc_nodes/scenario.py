@@ -16,7 +16,7 @@ from typing import Annotated, Literal, Optional, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from gnc_nodes import graph
 from gnc_nodes.nodes.lockstep import node_seed
@@ -130,6 +130,14 @@ class NavFilterParams(_Strict):
     ukf_kappa: Annotated[float, Field(gt=-6, allow_inf_nan=False)] = -3.0     # n + kappa > 0, n = 6
     hinf_alpha_inf: Annotated[float, Field(gt=1, allow_inf_nan=False)] = 35.0  # ehf, uhf
     hinf_rho: Annotated[float, Field(allow_inf_nan=False)] = -1.0             # < 0: adaptive
+    # Hill frame: parameters estimated after [r, v] (Takahashi 2022 §3.1), any subset of
+    # c_srp [-], radius [m], mu [m³/s²]; parameter_sigma: prior 1σ per entry, SI;
+    # initial_parameters: the filter's start values, SI, or [] = drawn once at expansion
+    # from N(truth, parameter_sigma²) with the scenario seed (truth: C_SRP = 1, the body's
+    # mean radius and GM).
+    estimate_parameters: list[Literal["c_srp", "radius", "mu"]] = []
+    parameter_sigma: list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] = []
+    initial_parameters: list[Annotated[float, Field(allow_inf_nan=False)]] = []
 
     @field_validator("initial_sigma")
     @classmethod
@@ -137,6 +145,22 @@ class NavFilterParams(_Strict):
         if any(s <= 0 for s in v):
             raise ValueError("all initial sigmas must be > 0")
         return v
+
+    @model_validator(mode="after")
+    def _parameters_consistent(self):
+        est = self.estimate_parameters
+        if len(set(est)) != len(est):
+            raise ValueError(f"estimate_parameters: {est} lists a parameter twice")
+        if len(self.parameter_sigma) != len(est):
+            raise ValueError(f"parameter_sigma: {len(self.parameter_sigma)} values for "
+                             f"{len(est)} estimated parameters {est}")
+        if self.initial_parameters and len(self.initial_parameters) != len(est):
+            raise ValueError(f"initial_parameters: {len(self.initial_parameters)} values for "
+                             f"{len(est)} estimated parameters {est} (or [] to draw them)")
+        if "radius" in est and "centroid_camera" not in self.sensors:
+            raise ValueError("estimate_parameters: radius is seen only by the centroid "
+                             "camera's apparent size; add centroid_camera to sensors")
+        return self
 
 
 class GuidanceParams(_Strict):
@@ -281,6 +305,15 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
                             "(its range model); use centroid_camera with a polyhedron")
     elif s.body.orbit:
         problems.append("body.orbit: only for body.frame 'hill'")
+    nf_p = s.nodes.nav_filter
+    if nf_p is not None and nf_p.estimate_parameters:
+        if not hill:
+            problems.append(f"nodes.nav_filter.estimate_parameters: {nf_p.estimate_parameters} "
+                            "needs body.frame 'hill' (the body-fixed filters have no "
+                            "parameter states)")
+        if "c_srp" in nf_p.estimate_parameters and not s.body.srp_accel_1au_m_s2 > 0:
+            problems.append("nodes.nav_filter.estimate_parameters: c_srp scales the SRP term; "
+                            "set body.srp_accel_1au_m_s2 > 0")
     if not hill and s.nodes.nav_filter is not None and "dv_meter" in s.nodes.nav_filter.sensors:
         problems.append("nodes.nav_filter.sensors: dv_meter is fused by the Hill-frame filter "
                         "only (the hover filters have no ΔV insertion)")
@@ -420,7 +453,18 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     sigma = np.array(nf.initial_sigma)
     rng = np.random.default_rng(node_seed(s.seed, "initial_estimate"))
     x_est = np.concatenate([r_init, v_init]) + sigma * rng.standard_normal(6)
-    params["nav_filter"] = {**common, **bp, **nf.model_dump(), "initial_state": x_est.tolist(),
+    truth_parameters = {"c_srp": 1.0, "radius": body.mean_radius_m, "mu": body.gm}
+    nf_params = nf.model_dump(exclude={"estimate_parameters", "parameter_sigma",
+                                       "initial_parameters"})
+    if nf.estimate_parameters:        # (ROS parameter files cannot carry empty lists)
+        p_sigma = np.array(nf.parameter_sigma)
+        p_init = (np.array(nf.initial_parameters, float) if nf.initial_parameters else
+                  np.array([truth_parameters[p] for p in nf.estimate_parameters])
+                  + p_sigma * np.random.default_rng(
+                      node_seed(s.seed, "initial_parameters")).standard_normal(len(p_sigma)))
+        nf_params.update(estimate_parameters=list(nf.estimate_parameters),
+                         parameter_sigma=p_sigma.tolist(), initial_parameters=p_init.tolist())
+    params["nav_filter"] = {**common, **bp, **nf_params, "initial_state": x_est.tolist(),
                             "start_time_s": s.start_time_s}
     gp = g.model_dump(exclude={"waypoints_m", "leg_durations_s", "touchdown_target_m"})
     if g.mode == "translation":
@@ -444,6 +488,9 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                 "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
                 "thrust_m_s2": setup.thrust_max} if setup is not None else {}),
             "guidance_mode": g.mode, "body_frame": s.body.frame,
+            # truth of the filter's estimable parameters (SI; C_SRP = 1 by definition of the
+            # truth SRP model), for scoring the estimated ones
+            "parameter_truth": (truth_parameters if s.body.frame == "hill" else {}),
             "waypoints_m": [list(w) for w in g.waypoints_m],
             "leg_end_times_s": (s.start_time_s + np.cumsum(g.leg_durations_s)).tolist(),
             "resonance_radius_m": float((body.gm / body.spin_rate**2) ** (1 / 3)),

@@ -14,8 +14,20 @@
 # Burns execute with 2 % magnitude and 1 mrad pointing errors; the dv_meter reads each
 # executed ΔV (0.1 mm/s, 60 s) and the filter inserts it at the burn end in place of the
 # commanded ΔV (Takahashi §2.2, §7 item 4; without it the same run ends inconsistent:
-# 155 m RMS and NEES 37, against 42 m and 4.0 with it). No box-wing SRP, no C_SRP / mu / R
-# estimation, no image requests around burns (tau - 2 dt, ...).
+# 155 m RMS and NEES 37, against 42 m and 4.0 with it). No box-wing SRP, no image requests
+# around burns (tau - 2 dt, ...).
+#
+# Parameters (Takahashi 2022 §3.1, notes §3.1, §5.5 E2): the filter state is
+# [r, v, C_SRP, R, mu] (state names x..vz, c_srp, radius, mu; SI). Prior Tab. 6.4:
+# sigma_CSRP = 1e-2, sigma_mu = 3.85e-2 mu = 0.2002 m^3/s^2, sigma_R = 7.07e-4 read in km
+# (0.707 m: the table's distances are in km, sigma_r = 3.16e-2 / 1e-3 km; the notes' GAP
+# remark leaves km or a fraction of R open, which would be 0.174 m). The filter's start
+# values are drawn once from N(truth, sigma^2) with the seed (truth: C_SRP = 1 by definition
+# of the truth SRP, R = the shape's volume-equivalent radius 244.82 m, mu = 5.2 m^3/s^2).
+# C_SRP scales the filter's SRP term, mu/mu0 its spherical-harmonic field (linear in mu), R
+# enters only the apparent size R/r. The (dV, tau) slot of the thesis's 13-state is not a
+# state element: the graph's burns are finite arcs and the dv_meter reading is inserted at
+# the burn end (above).
 name: bennu_hover
 description: Bennu, hover at the -10 km home position by 2-day TPBVP transfers, centroid camera, UKF
 seed: 6
@@ -58,6 +70,9 @@ nodes:
     gate_sigma: 5.0
     # Tab. 6.4: sigma_rx 31.6 m, sigma_ry,rz 1 m, sigma_vx 0.141 mm/s, sigma_vy,vz 0.2 mm/s (cm/s reading)
     initial_sigma: [31.6, 1.0, 1.0, 1.41e-4, 2.0e-4, 2.0e-4]
+    estimate_parameters: [c_srp, radius, mu]
+    parameter_sigma: [1.0e-2, 0.707, 0.2002]   # Tab. 6.4 (R in km: see the comment above)
+    initial_parameters: []                     # drawn from the prior with the seed
   guidance:
     mode: tpbvp_hover
     hover_point_m: [-10000.0, 0.0, 0.0]
