@@ -162,6 +162,37 @@ def plot_estimation_error(run, path, info) -> Path:
     return _save(fig, path)
 
 
+# --------------------------------------------------------------------------- parameters
+PARAMETER_UNITS = {"c_srp": (1.0, "-"), "radius": (1.0, "m"), "mu": (1.0, "m³/s²")}
+
+
+def plot_parameter_errors(run, path, info) -> Path:
+    """Error of each estimated filter parameter (C_SRP, R, μ: the estimate's states named in
+    the info's ``parameter_truth``) with its ±3σ envelope, one panel each."""
+    est = run.estimates
+    pe = scoring.parameter_errors(est.t, est.x, est.P, est.state_names,
+                                  info.get("parameter_truth") or {})
+    fig = _fig(12, 2.6 * max(len(pe.names), 1) + 1.0)
+    axes = np.atleast_1d(fig.subplots(max(len(pe.names), 1), 1, sharex=True))
+    fig.suptitle(_title(run, info, "Parameter estimation error (estimate − truth)"))
+    if not pe.names:
+        _no_data(axes[0], "estimated parameters")
+    for k, (ax, name) in enumerate(zip(axes, pe.names)):
+        scale, unit = PARAMETER_UNITS.get(name, (1.0, "SI"))
+        th = _hours(run, pe.t)
+        e, s3 = pe.error[:, k] * scale, 3 * pe.sigma[:, k] * scale
+        ax.fill_between(th, -s3, s3, color="C1", alpha=0.25, lw=0, label=r"$\pm3\sigma$ (filter)")
+        ax.plot(th, e, color="C0", lw=1, label="error")
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.set_ylabel(f"{name} error [{unit}]")
+        ax.set_title(f"{name}: truth {pe.truth[k]:.6g} {unit}, final error {e[-1]:.3g}, "
+                     f"final 1σ {s3[-1] / 3:.3g} (initial {s3[0] / 3:.3g})", fontsize=9)
+        ax.grid(alpha=0.3)
+    _legend(axes[0], loc="upper right")
+    axes[-1].set_xlabel("time since start [h]")
+    return _save(fig, path)
+
+
 # --------------------------------------------------------------------------- altitude
 def plot_altitude(run, path, info) -> Path:
     """Altitude vs time with the dead band h0 +/- gamma shaded and burn starts marked."""
@@ -336,7 +367,8 @@ PLOTS = {
 
 def make_plots(run, out_dir, scenario_info: dict | None = None) -> list[Path]:
     """Write trajectory, estimation_error, altitude, delta_v and jacobi PNGs into ``out_dir``,
-    and descent.png for a run that ended by touchdown.
+    parameter_error.png when the estimate carries filter parameters (C_SRP, R, μ) and
+    descent.png for a run that ended by touchdown.
 
     Returns the written paths (the first five; a Hill-frame run has no altitude or Jacobi
     plot, a coasting run no ΔV plot; panels without data say so).
@@ -349,6 +381,8 @@ def make_plots(run, out_dir, scenario_info: dict | None = None) -> list[Path]:
     if info.get("guidance_mode") == "coast":
         skip.add("delta_v.png")
     paths = [fn(run, out / name, info) for name, fn in PLOTS.items() if name not in skip]
+    if set(run.estimates.state_names) & set(info.get("parameter_truth") or {}):
+        paths.append(plot_parameter_errors(run, out / "parameter_error.png", info))
     if run.touchdown is not None:
         paths.append(plot_descent(run, out / "descent.png", info))
     return paths

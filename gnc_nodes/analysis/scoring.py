@@ -103,6 +103,34 @@ def align_states(t_est, x_est, P_est, state_names, t_true, r_true, v_true,
         P=P_est[ie][:, idx][:, :, idx])
 
 
+@dataclass
+class ParameterErrors:
+    """Estimated parameters against their (constant) truth, per estimate sample."""
+    t: np.ndarray            # [s] (N,)
+    names: list              # e.g. c_srp, radius, mu (the estimate's state names)
+    estimate: np.ndarray     # (N, k), SI (-, m, m³/s²)
+    truth: np.ndarray        # (k,)
+    sigma: np.ndarray        # (N, k) 1σ from the covariance diagonal
+
+    @property
+    def error(self) -> np.ndarray:
+        """estimate − truth (N, k), SI."""
+        return self.estimate - self.truth
+
+
+def parameter_errors(t_est, x_est, P_est, state_names, truth: dict) -> ParameterErrors:
+    """Errors of the estimate's states named in ``truth`` ({name: true value}, SI; e.g. the
+    scenario info's ``parameter_truth``: c_srp, radius, mu), in state order; an estimate
+    without such states gives k = 0."""
+    names = [n for n in state_names if n in truth]
+    idx = [list(state_names).index(n) for n in names]
+    x_est, P_est = np.asarray(x_est, float), np.asarray(P_est, float)
+    return ParameterErrors(t=np.asarray(t_est, float), names=names,
+                           estimate=x_est[:, idx].reshape(len(x_est), len(idx)),
+                           truth=np.array([float(truth[n]) for n in names]),
+                           sigma=sigma_from_covariance(P_est)[:, idx].reshape(len(x_est), len(idx)))
+
+
 def time_mask(t, t_from=None, t_to=None) -> np.ndarray:
     """Boolean mask t_from <= t <= t_to (None = unbounded)."""
     t = np.asarray(t, float)

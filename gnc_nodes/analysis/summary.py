@@ -14,6 +14,8 @@ scenario_info keys used (all optional unless stated):
   escape_radius_m               |r| beyond which the run counts as an escape
   score_after_s                 convergence window excluded from the error scores [s] (3600)
   wall_time_s                   wall-clock duration of the run [s]
+  parameter_truth               {name: true value} of estimable filter parameters (SI: c_srp
+                                -, radius m, mu m^3/s^2); scores the estimated ones
 """
 from __future__ import annotations
 
@@ -321,6 +323,31 @@ def _estimation(run, info) -> dict:
     }
 
 
+def _parameters(run, info) -> dict:
+    """Estimated parameters (states named in ``parameter_truth``): per name the truth, the
+    initial and final estimate, the final error and 1σ (SI), the initial 1σ, the fraction of
+    the samples after ``score_after_s`` (and of all) with |error| <= 3σ, and whether σ only
+    decreased over the run (each sample <= the one before it, 1e-9 relative slack)."""
+    est, truth = run.estimates, info.get("parameter_truth") or {}
+    if not len(est) or not truth:
+        return {}
+    pe = scoring.parameter_errors(est.t, est.x, est.P, est.state_names, truth)
+    after = est.t >= run.t_span[0] + float(info.get("score_after_s", 3600.0))
+    out = {}
+    for k, name in enumerate(pe.names):
+        e, s = pe.error[:, k], pe.sigma[:, k]
+        _, inside = scoring.fraction_within(e[after, None], s[after, None], 3.0)
+        _, inside_all = scoring.fraction_within(e[:, None], s[:, None], 3.0)
+        out[name] = {"truth": pe.truth[k], "initial_estimate": pe.estimate[0, k],
+                     "final_estimate": pe.estimate[-1, k], "final_error": e[-1],
+                     "final_sigma": s[-1], "initial_sigma": s[0],
+                     "final_error_over_sigma": e[-1] / s[-1] if s[-1] > 0 else None,
+                     "fraction_inside_3sigma": inside,
+                     "fraction_inside_3sigma_all_samples": inside_all,
+                     "sigma_non_increasing": bool(np.all(np.diff(s) <= 1e-9 * s[:-1]))}
+    return out
+
+
 def _measurements(run) -> dict:
     counts = {s: {**c, "total": sum(c.values())} for s, c in run.estimates.counts.items()}
     u = run.estimates.updates
@@ -403,8 +430,8 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
     delta_v_total_m_s, delta_v_per_day_m_s, ideal_delta_v_per_day_m_s,
     position_error_rms_m, velocity_error_rms_m_s, fraction_inside_3sigma,
     jacobi_drift_m2_s2, fraction_time_inside_deadband); then the sections
-    timing, hover, delta_v, jacobi, estimation, measurements, events,
-    recording. JSON-serialisable as is (``json.dumps(..., allow_nan=False)``).
+    timing, hover, delta_v, jacobi, estimation, parameters (estimated filter parameters,
+    empty without), measurements, events, recording. JSON-serialisable as is (``json.dumps(..., allow_nan=False)``).
     """
     info = dict(scenario_info or {})
     hill = info.get("body_frame") == "hill"   # no altitude dead-band and no Jacobi integral
@@ -416,6 +443,7 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
         "delta_v": delta_v_summary(run, info),
         "jacobi": {} if hill else _jacobi(run),
         "estimation": _estimation(run, info),
+        "parameters": _parameters(run, info),
         "measurements": _measurements(run),
         "events": _events(run, info),
         "recording": _recording(run),
