@@ -157,9 +157,6 @@ class NavFilterParams(_Strict):
         if self.initial_parameters and len(self.initial_parameters) != len(est):
             raise ValueError(f"initial_parameters: {len(self.initial_parameters)} values for "
                              f"{len(est)} estimated parameters {est} (or [] to draw them)")
-        if "radius" in est and "centroid_camera" not in self.sensors:
-            raise ValueError("estimate_parameters: radius is seen only by the centroid "
-                             "camera's apparent size; add centroid_camera to sensors")
         return self
 
 
@@ -311,6 +308,9 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
             problems.append(f"nodes.nav_filter.estimate_parameters: {nf_p.estimate_parameters} "
                             "needs body.frame 'hill' (the body-fixed filters have no "
                             "parameter states)")
+        if "radius" in nf_p.estimate_parameters and "centroid_camera" not in nf_p.sensors:
+            problems.append("nodes.nav_filter.estimate_parameters: radius is seen only by the "
+                            "centroid camera's apparent size; add centroid_camera to sensors")
         if "c_srp" in nf_p.estimate_parameters and not s.body.srp_accel_1au_m_s2 > 0:
             problems.append("nodes.nav_filter.estimate_parameters: c_srp scales the SRP term; "
                             "set body.srp_accel_1au_m_s2 > 0")

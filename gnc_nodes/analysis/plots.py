@@ -185,7 +185,8 @@ def plot_parameter_errors(run, path, info) -> Path:
         ax.plot(th, e, color="C0", lw=1, label="error")
         ax.axhline(0.0, color="0.4", lw=0.6)
         ax.set_ylabel(f"{name} error [{unit}]")
-        ax.set_title(f"{name}: truth {pe.truth[k]:.6g} {unit}, final error {e[-1]:.3g}, "
+        u = "" if unit == "-" else f" {unit}"
+        ax.set_title(f"{name}: truth {pe.truth[k]:.6g}{u}, final error {e[-1]:.3g}, "
                      f"final 1σ {s3[-1] / 3:.3g} (initial {s3[0] / 3:.3g})", fontsize=9)
         ax.grid(alpha=0.3)
     _legend(axes[0], loc="upper right")
