@@ -230,7 +230,7 @@ def test_invalid_parameter_configurations_are_rejected(bennu):
         (dict(estimate_parameters=["mu"], parameter_sigma=[0.0], initial_parameters=[5.2]),
          "parameter_sigma must be > 0"),
         (dict(estimate_parameters=["radius"], parameter_sigma=[1.0], initial_parameters=[245.0],
-              sensors=["feature_camera"]), "add centroid_camera to sensors"),
+              sensors=["dv_meter"]), "estimating radius needs the centroid kind"),
     ]
     for extra, message in cases:
         with pytest.raises(ValueError, match=message):

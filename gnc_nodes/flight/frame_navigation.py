@@ -204,9 +204,6 @@ class NavigatorConfig:
                 or not all(math.isfinite(v) for v in self.initial_parameters):
             raise ValueError(f"parameter_sigma must be > 0 and finite, initial_parameters "
                              f"finite; got {self.parameter_sigma}, {self.initial_parameters}")
-        if "radius" in est and "centroid_camera" not in self.sensors:
-            raise ValueError("estimate_parameters: radius is seen only by the centroid camera's "
-                             "apparent size; add centroid_camera to sensors")
 
     def estimator_options(self) -> dict:
         """Keyword arguments of :func:`gnc_nodes.estimation.make_estimator` for filter_type."""

@@ -262,7 +262,7 @@ class HillFilter(LibraryFilter):
             self.base_dynamics = parameter_dynamics_from_hill(dynamics, float(body_mu_m3s2),
                                                               self.parameters)
         #: state index of each estimated parameter
-        self.parameter_index = {p: 6 + i for i, p in enumerate(self.parameters)}
+        self.parameter_index = dict(getattr(self.base_dynamics, "index", {}))
         self.dynamics = ThrustedHillDynamics(self.base_dynamics)
 
     # ------------------------------------------------------------------ time update
