@@ -13,9 +13,9 @@
 # (1 AU / r)^2. At 10 km the exact cannonball direction differs from +x by 10 km / 1 AU.
 # Burns execute with 2 % magnitude and 1 mrad pointing errors; the dv_meter reads each
 # executed ΔV (0.1 mm/s, 60 s) and the filter inserts it at the burn end in place of the
-# commanded ΔV (Takahashi §2.2, §7 item 4; without it the same run ends inconsistent:
-# 155 m RMS and NEES 37, against 42 m and 4.0 with it). No box-wing SRP, no image requests
-# around burns (tau - 2 dt, ...).
+# commanded ΔV (Takahashi §2.2, §7 item 4; measured with the 6-state filter, R known: without
+# it the same run ends inconsistent, 155 m RMS and NEES 37, against 42 m and 4.0 with it).
+# No box-wing SRP, no image requests around burns (tau - 2 dt, ...).
 #
 # Parameters (Takahashi 2022 §3.1, notes §3.1, §5.5 E2): the filter state is
 # [r, v, C_SRP, R, mu] (state names x..vz, c_srp, radius, mu; SI). Prior Tab. 6.4:
@@ -27,9 +27,11 @@
 # C_SRP scales the filter's SRP term, mu/mu0 its spherical-harmonic field (linear in mu), R
 # enters only the apparent size R/r. The (dV, tau) slot of the thesis's 13-state is not a
 # state element: the graph's burns are finite arcs and the dv_meter reading is inserted at
-# the burn end (above).
+# the burn end (above). Measured (10 days): sigma_mu 0.200 -> 0.121, sigma_CSRP 0.0100 ->
+# 0.0086, sigma_R 0.705 -> 0.650 m, every error inside 3 sigma, position RMS 76 m (R's
+# uncertainty is a range scale: dr/r = dR/R), NEES of the 9 states 4.9 (mean).
 name: bennu_hover
-description: Bennu, hover at the -10 km home position by 2-day TPBVP transfers, centroid camera, UKF
+description: Bennu, hover at the -10 km home position by 2-day TPBVP transfers, centroid camera, UKF on r, v, C_SRP, R, mu
 seed: 6
 duration_s: 864000.0           # 10 days
 frame_length_s: 1800.0         # 30 min; images every 4 frames
