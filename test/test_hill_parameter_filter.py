@@ -189,13 +189,14 @@ def test_parameters_held_fixed_reproduce_the_six_state_filter(bennu, filter_type
     assert nine.counts() == six.counts()
 
 
-@pytest.mark.parametrize("filter_type", ["ekf", "ukf"])
+@pytest.mark.parametrize("filter_type", ["ekf", "ukf", "ehf", "uhf"])
 def test_off_truth_parameters_are_estimated_inside_three_sigma(bennu, filter_type):
     """Three days of images every 2 h from the E2 start with a measured burn, the filter's
     C_SRP, R and μ started 2σ off the truth with σ ten times Tab. 6.4's (so the data, not the
     prior, must move them): every state error inside 3σ at every image (measured max
     |e|/σ 2.6, on r, v), and each parameter's σ lower at the end than at the start (measured
-    final / prior σ: C_SRP 0.76, R 0.32, μ 0.47, EKF and UKF alike; the size R/r and the
+    final / prior σ: C_SRP 0.76, R 0.32, μ 0.47 for EKF and UKF; the H∞ variants, with
+    their adaptive ρ, 0.76, 0.33, 0.47; the size R/r and the
     burn, whose metered ΔV fixes the range scale, separate R from the range; the drift between
     images sees μ and C_SRP)."""
     rng = np.random.default_rng(5)
