@@ -688,3 +688,36 @@ def test_reads_what_the_recorder_writes(tmp_path, monkeypatch):
     assert r.metadata["rosbag2_bagfile_information"]["message_count"] == 6
     al = scoring.align_run(r)
     np.testing.assert_array_equal(al.error, 0.0)
+
+
+def test_parameter_section_and_plot(tmp_path):
+    """Estimated parameters (states named in ``parameter_truth``) are scored against their
+    truth: final error and 1σ exact (a hand-made estimate history, float equality), the 3σ
+    fraction counts |e| ≤ 3σ (one of four samples outside), σ never increasing is detected;
+    r, v states and names without a truth are left out; the plot has one panel per parameter."""
+    from types import SimpleNamespace
+    from gnc_nodes.analysis.bag_reader import EstimateData
+    from gnc_nodes.analysis.plots import plot_parameter_errors
+    from gnc_nodes.analysis.summary import _parameters
+    t = np.array([0.0, 3600.0, 7200.0, 10800.0])
+    x = np.zeros((4, 8))
+    x[:, 6] = [1.05, 1.01, 0.96, 1.002]          # c_srp, truth 1: errors .05 .01 -.04 .002
+    x[:, 7] = [5.0, 5.1, 5.2, 5.25]              # mu, truth 5.2
+    sig = np.array([[0.02, 0.3], [0.02, 0.2], [0.01, 0.25], [0.01, 0.1]])
+    P = np.zeros((4, 8, 8))
+    P[:, range(6), range(6)] = 1.0
+    P[:, 6, 6], P[:, 7, 7] = sig[:, 0] ** 2, sig[:, 1] ** 2
+    names = ["x", "y", "z", "vx", "vy", "vz", "c_srp", "mu"]
+    run = SimpleNamespace(estimates=EstimateData(t=t, x=x, P=P, state_names=names),
+                          t_span=(0.0, 10800.0), spacecraft="sc1", path=tmp_path / "run.mcap")
+    info = {"parameter_truth": {"c_srp": 1.0, "radius": 245.0, "mu": 5.2}, "score_after_s": 0.0}
+    out = _parameters(run, info)
+    assert set(out) == {"c_srp", "mu"}
+    c, m = out["c_srp"], out["mu"]
+    assert c["final_error"] == pytest.approx(0.002, abs=1e-15) and c["final_sigma"] == 0.01
+    assert c["fraction_inside_3sigma"] == 0.75                  # −0.04 > 3 × 0.01
+    assert c["sigma_non_increasing"] and not m["sigma_non_increasing"]   # 0.2 → 0.25
+    assert m["final_error"] == pytest.approx(0.05, abs=1e-12) and m["initial_sigma"] == 0.3
+    assert m["fraction_inside_3sigma"] == 1.0
+    assert _parameters(run, {}) == {}
+    assert plot_parameter_errors(run, tmp_path / "p.png", info).is_file()
