@@ -216,7 +216,7 @@ def main(argv=None) -> int:
         print(f"{s['case']} seed {s['seed']}: {'completed' if s['completed'] else s['failure']}, "
               f"{s['n_burns']} burns, total dV {s['total_dv_m_s']:.4f} m/s, end day "
               f"{s['end_day']:.1f}, wall {s['wall_s']:.0f} s", flush=True)
+        if args.json:                   # after every run: a long campaign cut short keeps its runs
+            Path(args.json).write_text(json.dumps(summaries, indent=1, default=float))
     print(format_results(summaries))
-    if args.json:
-        Path(args.json).write_text(json.dumps(summaries, indent=1, default=float))
     return 0
