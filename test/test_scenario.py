@@ -4,6 +4,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 
@@ -127,3 +128,16 @@ def test_gnc_validate_accepts_every_shipped_scenario(name, capsys):
     assert ": valid (" in out
     mode = yaml.safe_load((SCENARIOS / name).read_text())["nodes"]["guidance"].get("mode", "gdts_hover")
     assert mode in out
+
+
+def test_body_gm_sets_the_density_of_ellipsoid_and_polyhedron():
+    """body.gm_m3_s2 > 0 is the body's μ for every model (it used to be silently ignored by the
+    constant-density ellipsoid and polyhedron): μ equal to 1e-12 relative, and the far-field
+    acceleration of the 2.5-m TCO sphere (A4: μ = 8.7366e-6 m³/s²) is μ/r² at 1 km to 1e-9."""
+    from gnc_nodes.models.body import make_body
+    tco = make_body("ellipsoid", semi_axes_m=(2.5, 2.5, 2.5), gm_m3_s2=8.7366e-6, spin_period_s=165.0)
+    assert tco.gravity.mu == pytest.approx(8.7366e-6, rel=1e-12)
+    acc = tco.gravity.acceleration(np.array([[1000.0, 0.0, 0.0]]))[0]
+    assert acc[0] == pytest.approx(-8.7366e-6 / 1e6, rel=1e-9)
+    ellipsoid = make_body("ellipsoid", semi_axes_m=(300.0, 180.0, 170.0), gm_m3_s2=2.0)
+    assert ellipsoid.gravity.mu == pytest.approx(2.0, rel=1e-12)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gnc_nodes.models.constants import G
 from gnc_nodes.models.gravity import EllipsoidGravity, PointMassGravity, PolyhedronGravity
 from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
 from gnc_nodes.models.shape import Ellipsoid, Polyhedron
@@ -107,6 +108,9 @@ def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.
     radius, μ = gm_m3_s2 if > 0 (else G ρ V), on the body spinning about Hill +z
     (:func:`gnc_nodes.models.hill.hill_dynamics_for_body`); ``gravity`` is that field too.
     Ellipsoid and point-mass bodies keep point mass + C20/C22 of the semi-axes.
+
+    gm_m3_s2 > 0 sets μ for every model: for the constant-density ellipsoid and polyhedron it
+    replaces density_kg_m3 by μ / (G V).
     """
     if model not in BODY_MODELS:
         raise ValueError(f"unknown body model {model!r}; expected one of {', '.join(BODY_MODELS)}")
@@ -120,6 +124,8 @@ def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.
         if not shape_file or not path.is_file():
             raise FileNotFoundError(f"body shape file not found: {shape_file!r}")
         shape = Polyhedron.from_obj(str(path)).principal_frame()[0]
+        if gm_m3_s2 > 0:            # a given GM fixes the constant density: μ = G ρ V exactly
+            density_kg_m3 = gm_m3_s2 / (G * shape.volume)
         gravity = PolyhedronGravity(shape, density_kg_m3)
         if frame == "hill":
             from gnc_nodes.models.harmonics import SphericalHarmonicGravity
@@ -131,6 +137,8 @@ def make_body(model: str, *, name: str = "body", semi_axes_m=(267.5, 147.0, 104.
     elif model == "ellipsoid":
         a, b, c = (float(s) for s in semi_axes_m)
         shape = Ellipsoid(a, b, c)
+        if gm_m3_s2 > 0:            # a given GM fixes the constant density: μ = G ρ V exactly
+            density_kg_m3 = gm_m3_s2 / (G * shape.volume)
         gravity = EllipsoidGravity(a, b, c, density_kg_m3)
     else:
         a, b, c = (float(s) for s in semi_axes_m)

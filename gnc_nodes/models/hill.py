@@ -560,7 +560,7 @@ class ControlledHillDynamics:
 
 #: Heliocentric orbits a scenario can put its body on (``body.orbit``): Vetrisano's Apophis
 #: (Table 11) and Takahashi's Bennu (Tab. 6.1, epoch at perihelion).
-HILL_ORBITS = ("apophis", "bennu")
+HILL_ORBITS = ("apophis", "bennu", "tco_2006_rh120")
 
 
 def hill_orbit(name):
@@ -571,6 +571,9 @@ def hill_orbit(name):
     if name == "bennu":
         from gnc_nodes.models.small_bodies import BENNU   # small_bodies imports this module
         return BENNU.asteroid, MU_SUN_IAU_M3S2
+    if name == "tco_2006_rh120":
+        from gnc_nodes.models.small_bodies import TCO_2006_RH120
+        return TCO_2006_RH120.asteroid, MU_SUN_IAU_M3S2
     raise ValueError(f"body.orbit {name!r}: expected one of {', '.join(HILL_ORBITS)}")
 
 
