@@ -77,6 +77,12 @@ class TruthParams(_Strict):
     # a random fraction of the SRP along +x (Vetrisano 2016 Ch. 3.12.3)
     disturbance_accel_sigma_m_s2: NonNegative = Field(0.0, alias="disturbance.accel_sigma_m_s2")
     disturbance_srp_fraction_sigma: NonNegative = Field(0.0, alias="disturbance.srp_fraction_sigma")
+    # truth SRP (Hill frame): "cannonball" = the body's model, shared with the filter; "box_wing"
+    # = the attitude-dependent box-wing of Takahashi §6.2.1 (truth only: the fidelity split)
+    srp_model: Literal["cannonball", "box_wing"] = Field("cannonball", alias="srp.model")
+    srp_mass_to_area_kg_m2: NonNegative = Field(0.0, alias="srp.mass_to_area_kg_m2")  # 0: from body.srp_accel_1au_m_s2
+    srp_reflectivity: Annotated[float, Field(ge=0, le=1)] = Field(0.4, alias="srp.reflectivity")
+    srp_specular_fraction: Annotated[float, Field(ge=0, le=1)] = Field(0.9, alias="srp.specular_fraction")
 
 
 class LidarParams(_Strict):
@@ -331,6 +337,9 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
                             f"than a frame ({s.frame_length_s} s)")
     if s.nodes.truth_sim.disturbance_srp_fraction_sigma > 0 and not hill:
         problems.append("nodes.truth_sim.disturbance.srp_fraction_sigma: needs body.frame 'hill'")
+    if s.nodes.truth_sim.srp_model == "box_wing" and not (hill and s.body.srp_accel_1au_m_s2 > 0):
+        problems.append("nodes.truth_sim.srp.model: 'box_wing' needs body.frame 'hill' and "
+                        "body.srp_accel_1au_m_s2 > 0 (it replaces the body's SRP in the truth)")
     if s.nodes.feature_camera is not None and not hill:
         problems.append("nodes.feature_camera: needs body.frame 'hill'")
     if s.nodes.centroid_camera is not None and not hill:

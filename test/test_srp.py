@@ -104,3 +104,34 @@ def test_box_wing_partials_are_consistent_differences():
     fd = (truth.acceleration(0.0, r + dr, None, ORBIT_1AU)
           - truth.acceleration(0.0, r - dr, None, ORBIT_1AU)) / (2 * h)
     np.testing.assert_allclose(jac[:, :, 1], fd, rtol=1e-4, atol=1e-22)   # O(h²) difference
+
+
+def test_with_box_wing_srp_replaces_only_the_srp_term():
+    """The truth side of the §6.2.1 split: the scenario body's Hill dynamics with its far-field
+    SRP swapped for the box-wing of B = P0(1 + ρ)/a_SRP (63.0 kg/m² for Bennu's 1.01333e-7
+    m/s²; 1e-5 relative): the other terms are kept (same objects), the SRP magnitude at rest on
+    the x-axis is unchanged with s = 1 (1e-12 relative) and 1.4 % larger at
+    r4 = [−5, 8.7, 0] km with s = 0.9 (more bus faces lit; 1.0-2.0 %); dynamics without an SRP
+    term are refused."""
+    from gnc_nodes.models.body import make_body
+    from gnc_nodes.models.hill import HillFrameDynamics, SolarRadiationPressure
+    from gnc_nodes.models.srp import mass_to_area_for, with_box_wing_srp
+    body = make_body("ellipsoid", semi_axes_m=(246.0, 246.0, 246.0), gm_m3_s2=5.2,
+                     spin_period_s=15444.0, frame="hill", orbit="bennu",
+                     srp_accel_1au_m_s2=1.01333e-7)
+    hd = body.hill_dynamics
+    b = mass_to_area_for(1.01333e-7)
+    assert b == pytest.approx(63.0, rel=1e-5)
+    srp = next(t for t in hd.terms if isinstance(t, SolarRadiationPressure))
+    others = [t for t in hd.terms if t is not srp]
+    for s, r, lo, hi in ((1.0, [-10000.0, 0.0, 0.0], -1e-12, 1e-12),
+                         (0.9, [-5000.0, 8700.0, 0.0], 0.010, 0.020)):
+        truth = with_box_wing_srp(hd, BoxWingSRP(b, 0.4, specular_fraction=s))
+        assert list(truth.terms[:-1]) == others and isinstance(truth.terms[-1], BoxWingSRP)
+        x = np.array([r + [0.0, 0.0, 0.0]], float)
+        diff = truth.acceleration(0.0, x)[0] - hd.acceleration(0.0, x)[0]
+        a_srp = srp.acceleration(0.0, x[:, :3], x[:, 3:], hd.orbit.state(0.0))[0]
+        ratio = np.linalg.norm(a_srp + diff) / np.linalg.norm(a_srp) - 1.0
+        assert lo <= ratio <= hi, ratio
+    with pytest.raises(ValueError, match="no SRP term"):
+        with_box_wing_srp(HillFrameDynamics(hd.orbit, others), BoxWingSRP(b))

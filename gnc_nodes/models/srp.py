@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from gnc_nodes.models.hill import AU_M, AccelerationTerm
+from gnc_nodes.models.hill import AU_M, AccelerationTerm, HillFrameDynamics, SolarRadiationPressure
 
 __all__ = ["SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2", "REFLECTIVITY_TAKAHASHI",
            "cannonball_acceleration_1au", "sun_to_spacecraft", "CannonballSRP",
-           "asteroid_pointing_attitude", "BoxWingSRP"]
+           "asteroid_pointing_attitude", "BoxWingSRP", "mass_to_area_for", "with_box_wing_srp"]
 
 #: P0, solar radiation pressure at 1 AU as printed in Takahashi §2.1 (Eq. 2.8) [N/m²].
 SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2 = 4.56e-6
@@ -174,3 +174,22 @@ class BoxWingSRP(AccelerationTerm):
             jac[:, :, j] = (self.acceleration(t, r + dr, v, orbit)
                             - self.acceleration(t, r - dr, v, orbit)) / (2.0 * h)
         return jac, None
+
+
+def mass_to_area_for(accel_1au_m_s2, reflectivity=REFLECTIVITY_TAKAHASHI,
+                     pressure_1au_n_m2=SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2):
+    """B = M/A [kg/m²] whose cannonball SRP at 1 AU is accel_1au_m_s2 (inverse of
+    :func:`cannonball_acceleration_1au`)."""
+    if not accel_1au_m_s2 > 0:
+        raise ValueError(f"SRP acceleration at 1 AU must be > 0, got {accel_1au_m_s2!r}")
+    return pressure_1au_n_m2 * (1.0 + reflectivity) / float(accel_1au_m_s2)
+
+
+def with_box_wing_srp(dynamics: HillFrameDynamics, box_wing: BoxWingSRP) -> HillFrameDynamics:
+    """The same Hill-frame dynamics with its SRP term(s) (far-field or cannonball) replaced by
+    the attitude-dependent box-wing (the truth side of Takahashi's §6.2.1 fidelity split)."""
+    srp_types = (SolarRadiationPressure, CannonballSRP, BoxWingSRP)
+    kept = [t for t in dynamics.terms if not isinstance(t, srp_types)]
+    if len(kept) == len(dynamics.terms):
+        raise ValueError("the dynamics have no SRP term to replace by the box-wing model")
+    return HillFrameDynamics(dynamics.orbit, [*kept, box_wing], dynamics.rtol, dynamics.atol)

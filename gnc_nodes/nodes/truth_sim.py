@@ -23,6 +23,7 @@ from gnc_msgs.msg import (BodyState, SpacecraftState, ThrustBurn, ThrustCommand,
 from gnc_nodes import graph
 from gnc_nodes.models.body import radial_altitude
 from gnc_nodes.models.hill import AU_M, ControlledHillDynamics
+from gnc_nodes.models.srp import BoxWingSRP, mass_to_area_for, with_box_wing_srp
 from gnc_nodes.models.thrust import ThrustSchedule, command_thrust
 from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, ClockMaster, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector, to_float_array
@@ -40,6 +41,13 @@ class TruthSim(ClockMaster):
                          if self.body.frame == "hill" else self.body.dynamics)
         p = lambda name, default: (self.declare_parameter(name, default),  # noqa: E731
                                    self.get_parameter(name).value)[1]
+        srp_model = p("srp.model", "cannonball")
+        if srp_model == "box_wing":
+            self.dynamics = ControlledHillDynamics(self._box_wing_truth(
+                p("srp.mass_to_area_kg_m2", 0.0), p("srp.reflectivity", 0.4),
+                p("srp.specular_fraction", 0.9)))
+        elif srp_model != "cannonball":
+            raise ValueError(f"srp.model {srp_model!r}: expected 'cannonball' or 'box_wing'")
         self.duration_s = p("duration_s", 86400.0)
         self.frame_length_s = p("frame_length_s", 60.0)
         self.t0 = p("start_time_s", 0.0)
@@ -94,6 +102,15 @@ class TruthSim(ClockMaster):
         self.delta_v_total += thrust.delta_v(self.t, t_end)
         self.executed = thrust
         return knots
+
+    def _box_wing_truth(self, mass_to_area, reflectivity, specular):
+        """The body's Hill dynamics with the box-wing SRP of the asteroid-pointing spacecraft
+        (Takahashi §6.2.1); M/A = 0 takes the one whose cannonball is the body's SRP."""
+        if self.body.frame != "hill" or self.body.srp_accel_1au_m_s2 <= 0:
+            raise ValueError("srp.model box_wing needs body.frame = hill and an SRP acceleration")
+        b = mass_to_area or mass_to_area_for(self.body.srp_accel_1au_m_s2, reflectivity)
+        return with_box_wing_srp(self.body.hill_dynamics,
+                                 BoxWingSRP(b, reflectivity, specular_fraction=specular))
 
     def _disturbance(self, t: float):
         """This frame's unmodelled acceleration (3,) [m/s²], or None when there is none."""
