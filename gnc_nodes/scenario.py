@@ -144,6 +144,9 @@ class NavFilterParams(_Strict):
     estimate_parameters: list[Literal["c_srp", "radius", "mu"]] = []
     parameter_sigma: list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] = []
     initial_parameters: list[Annotated[float, Field(allow_inf_nan=False)]] = []
+    # Hill frame: "body" = the body's gravity (as the truth), "point_mass" = μ/r² only
+    # (Takahashi 2022 §6.2.1: truth 5×5 harmonics, filter point mass)
+    gravity_model: Literal["body", "point_mass"] = "body"
 
     @field_validator("initial_sigma")
     @classmethod
@@ -320,6 +323,9 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         if "c_srp" in nf_p.estimate_parameters and not s.body.srp_accel_1au_m_s2 > 0:
             problems.append("nodes.nav_filter.estimate_parameters: c_srp scales the SRP term; "
                             "set body.srp_accel_1au_m_s2 > 0")
+    if not hill and nf_p is not None and nf_p.gravity_model != "body":
+        problems.append("nodes.nav_filter.gravity_model: 'point_mass' needs body.frame 'hill' "
+                        "(the body-fixed filters fly the body's gravity)")
     if not hill and s.nodes.nav_filter is not None and "dv_meter" in s.nodes.nav_filter.sensors:
         problems.append("nodes.nav_filter.sensors: dv_meter is fused by the Hill-frame filter "
                         "only (the hover filters have no ΔV insertion)")

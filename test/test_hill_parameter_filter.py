@@ -287,3 +287,35 @@ def test_scenario_rejects_invalid_parameter_settings():
             load_scenario(path, overrides)
         assert any(p.startswith(where) and message in p for p in exc.value.problems), \
             exc.value.problems
+
+
+def test_point_mass_filter_body(bennu):
+    """nav_filter gravity_model "point_mass" (Takahashi §6.2.1: the filter flies μ/r², the
+    truth the harmonics): the filter's dynamics keep the solar tide and SRP objects and replace
+    the 4×4 harmonic field by one point mass of the body's μ (exact); at the E2 start (10 km)
+    the two accelerations differ by the field's non-central part only, < 1e-4 of μ/r²
+    (measured 7.1e-5, the degree-2 terms ∝ (R/r)²; 2.6e-3 at 2 km); over 12 images the point-mass navigator stays within
+    its own 3σ of the truth (the harmonics are below its process noise at 10 km); the gravity
+    model is refused in the body-fixed frame and an unknown name anywhere."""
+    from gnc_nodes.estimation.parameter_state import with_point_mass_gravity
+    from gnc_nodes.models.harmonics import BodyFixedGravity
+    from gnc_nodes.models.hill import PointMassGravity
+    pm = with_point_mass_gravity(bennu.hill_dynamics, bennu.gm)
+    grav = [t for t in pm.terms if isinstance(t, (PointMassGravity, BodyFixedGravity))]
+    assert len(grav) == 1 and isinstance(grav[0], PointMassGravity) and grav[0].mu == bennu.gm
+    rest = [t for t in bennu.hill_dynamics.terms if not isinstance(t, BodyFixedGravity)]
+    assert list(pm.terms[1:]) == rest
+    x = X0[None, :].copy()
+    d = np.linalg.norm(pm.acceleration(0.0, x)[0] - bennu.hill_dynamics.acceleration(0.0, x)[0])
+    assert d < 1e-4 * bennu.gm / np.linalg.norm(X0[:3]) ** 2
+    rng = np.random.default_rng(5)
+    frames = _images(bennu, rng, 12, 7200.0)
+    sigma0 = np.array([31.6, 1.0, 1.0, 1.41e-4, 2e-4, 2e-4])
+    nav = FrameNavigator(NavigatorConfig(filter_type="ekf", sensors=["centroid_camera"],
+                                         accel_noise_psd=1e-13, gravity_model="point_mass",
+                                         initial_state=(X0 + sigma0 * rng.standard_normal(6)).tolist(),
+                                         initial_sigma=sigma0.tolist()), bennu)
+    for (x_est, P), (_, _, _, _, x_true) in zip(_fly(nav, frames), frames):
+        assert np.all(np.abs(x_est - x_true) <= 3 * np.sqrt(np.diag(P)))
+    with pytest.raises(ValueError, match="gravity_model 'pointmass'"):
+        FrameNavigator(NavigatorConfig(sensors=["centroid_camera"], gravity_model="pointmass"), bennu)

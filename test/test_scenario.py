@@ -141,3 +141,12 @@ def test_body_gm_sets_the_density_of_ellipsoid_and_polyhedron():
     assert acc[0] == pytest.approx(-8.7366e-6 / 1e6, rel=1e-9)
     ellipsoid = make_body("ellipsoid", semi_axes_m=(300.0, 180.0, 170.0), gm_m3_s2=2.0)
     assert ellipsoid.gravity.mu == pytest.approx(2.0, rel=1e-12)
+
+
+def test_point_mass_filter_gravity_needs_the_hill_frame(tmp_path):
+    """nav_filter.gravity_model 'point_mass' is a Hill-frame option: rejected at load, with
+    the parameter's path, for a body-fixed scenario."""
+    data = _demo()
+    data["nodes"]["nav_filter"]["gravity_model"] = "point_mass"
+    with pytest.raises(ScenarioError, match="nav_filter.gravity_model: 'point_mass' needs body.frame"):
+        load_scenario(_write(tmp_path, data))

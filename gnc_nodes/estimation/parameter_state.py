@@ -65,7 +65,8 @@ from gnc_nodes.models.srp import CannonballSRP
 __all__ = ["STATE_DIM", "POSITION", "VELOCITY", "CSRP_INDEX", "RADIUS_INDEX", "MU_INDEX",
            "SLOTS", "STATE_NAMES", "PARAMETER_NAMES", "EstimatedPointMass", "ScaledTerm",
            "HillParameterDynamics", "parameter_dynamics_from_hill", "ParameterStateDynamics",
-           "process_noise", "insert_maneuver", "null_maneuver_prior", "pack_state"]
+           "process_noise", "insert_maneuver", "null_maneuver_prior", "pack_state",
+           "with_point_mass_gravity"]
 
 STATE_DIM = 13
 POSITION = slice(0, 3)
@@ -306,6 +307,17 @@ class HillParameterDynamics:
         phi = np.eye(n)
         phi[:6] = y[6:].reshape(6, n)
         return out, phi
+
+
+def with_point_mass_gravity(dynamics: HillFrameDynamics, mu_m3s2) -> HillFrameDynamics:
+    """The same Hill-frame dynamics with its gravity terms (point mass, C20/C22, spherical
+    harmonics) replaced by a point mass μ [m³/s²]: the filter's lower-fidelity body of
+    Takahashi §6.2.1 (truth 5×5 harmonics, filter and guidance point mass)."""
+    kept = [t for t in dynamics.terms if not isinstance(t, GRAVITY_TERMS)]
+    if len(kept) == len(dynamics.terms):
+        raise ValueError("the dynamics have no gravity term to replace by a point mass")
+    return HillFrameDynamics(dynamics.orbit, [PointMassGravity(float(mu_m3s2)), *kept],
+                             dynamics.rtol, dynamics.atol)
 
 
 def parameter_dynamics_from_hill(dynamics: HillFrameDynamics, mu_m3s2, estimated,

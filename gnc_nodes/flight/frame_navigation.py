@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gnc_nodes.estimation.parameter_state import PARAMETER_NAMES
+from gnc_nodes.estimation.parameter_state import PARAMETER_NAMES, with_point_mass_gravity
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
 from gnc_nodes.flight.hill_filters import CENTROID, DELTA_V, RANGE_ANGLES, HillFilter
 from gnc_nodes.flight.hover_filters import HoverFilter
@@ -36,6 +36,8 @@ from gnc_nodes.models.thrust import command_thrust
 
 #: estimators nav_filter can run (scenario.NavFilterParams.filter_type lists the same)
 FILTER_TYPES = ("ekf", "ukf", "ehf", "uhf")
+#: the Hill-frame filter's gravity models (NavigatorConfig.gravity_model)
+GRAVITY_MODELS = ("body", "point_mass")
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz"]
 #: sensor node -> kind of measurement it provides to the filter
 SENSOR_KINDS = {"lidar": ALTIMETER, "navcam": OPTICAL, "feature_camera": RANGE_ANGLES,
@@ -151,6 +153,9 @@ class NavigatorConfig:
     estimate_parameters: list[str] = field(default_factory=list)
     parameter_sigma: list[float] = field(default_factory=list)
     initial_parameters: list[float] = field(default_factory=list)
+    # Hill frame: the filter's gravity model, "body" (the body's own terms, as the truth) or
+    # "point_mass" (μ/r² only: Takahashi 2022 §6.2.1's lower-fidelity filter body)
+    gravity_model: str = "body"
 
     @classmethod
     def from_parameters(cls, params: dict) -> "NavigatorConfig":
@@ -254,13 +259,21 @@ class FrameNavigator:
             if body.hill_dynamics is None:
                 raise ValueError("body.frame 'hill' needs the body's Hill-frame dynamics "
                                  "(set body.orbit)")
-            self.filter = HillFilter(config.filter_type, body.hill_dynamics, body.shape,
+            if config.gravity_model not in GRAVITY_MODELS:
+                raise ValueError(f"gravity_model {config.gravity_model!r}: expected one of "
+                                 f"{', '.join(GRAVITY_MODELS)}")
+            dynamics = (body.hill_dynamics if config.gravity_model == "body"
+                        else with_point_mass_gravity(body.hill_dynamics, body.gm))
+            self.filter = HillFilter(config.filter_type, dynamics, body.shape,
                                      body.spin_rate, x0, P0, config.accel_noise_psd,
                                      gate_sigma=config.gate_sigma, t0=config.start_time_s,
                                      body_radius_m=body.mean_radius_m,
                                      kinds=tuple(SENSOR_KINDS[s] for s in self.sensors),
                                      parameters=parameters, body_mu_m3s2=body.gm,
                                      **config.estimator_options())
+        elif config.gravity_model != "body":
+            raise ValueError(f"gravity_model {config.gravity_model!r}: only 'body' in the "
+                             f"{frame!r} frame")
         elif config.filter_type == "ekf":
             self.filter = HoverEKF(body.gravity, body.spin_rate, x0, P0, config.accel_noise_psd,
                                    gate_sigma=config.gate_sigma, shape=body.shape,
