@@ -32,8 +32,9 @@ Carlo campaigns of 50-160 days are affordable. One run:
   thesis, documented: the guidance model is the filter model at the estimate (elliptic), not
   the circular Hill model at the current Sun distance (§4.1); cost: none measured here.
   Re-prediction is every ``repredict_interval_s`` (12 h) while the cached event is more than
-  one day ahead, at every image otherwise (an event moving earlier by more than half a day
-  between two re-predictions is not expected at the 2-day hover cadence); never for a row
+  ``repredict_window_s`` (12 h) ahead, at every image otherwise (an event moving earlier by
+  more than half a day between two re-predictions is not expected at the 2-day hover
+  cadence; the lock itself needs the event only within the next grid image + 2δt); never for a row
   that only time triggers can fire (its burn time does not depend on the estimate).
 * **execution**: Gates errors (:class:`~gnc_nodes.models.dv_meter.GatesModel`) and σ_τ = 60 s
   burn-time error; the ΔV meter reads σ 0.1 mm/s, 60 s.
@@ -111,6 +112,7 @@ class CampaignConfig:
     horizon_s: float = 4 * DAY_S
     sample_step_s: float = 3 * 3600.0
     repredict_interval_s: float = 12 * 3600.0
+    repredict_window_s: float = 12 * 3600.0
     toi_semi_major_axis_m: float = 1500.0
     coast_after_table_s: float = 2 * DAY_S
     tpbvp_tol_m: float = 1e-3                   # transfer miss accepted (1 mm: far below the
@@ -386,7 +388,8 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
         next_grid = t + dt
         if locked is None and not executor.done:
             stale = cached is None or (not executor.current_row.time_only and (
-                cached.time_s - t < DAY_S or t - t_predicted >= config.repredict_interval_s))
+                cached.time_s - t < config.repredict_window_s
+                or t - t_predicted >= config.repredict_interval_s))
             if stale:
                 executor.dynamics = dyn.hill_dynamics(ekf.x)
                 cached = executor.predict(t, ekf.x[:6])

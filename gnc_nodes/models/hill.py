@@ -33,6 +33,7 @@ and the batched sigma-point propagation are shared. The asteroid orbit is any ob
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -132,21 +133,31 @@ class KeplerOrbit:
         return 2.0 * math.pi / self.mean_motion_rad_s
 
     def state(self, t):
-        """:class:`OrbitState` at time t [s] from the epoch (Kepler's equation solved each call)."""
-        a, e, mu = self.semi_major_axis_m, self.eccentricity, self.mu_sun_m3s2
-        ecc_anomaly = solve_kepler(self.mean_anomaly_at_epoch_rad + self.mean_motion_rad_s * t, e)
-        cos_e, sin_e = math.cos(ecc_anomaly), math.sin(ecc_anomaly)
-        root = math.sqrt(1.0 - e * e)
-        true_anomaly = math.atan2(root * sin_e, cos_e - e)
-        radius = a * (1.0 - e * cos_e)
-        p = a * (1.0 - e * e)
-        anomaly_rate = math.sqrt(mu * p) / radius**2
-        radius_rate = math.sqrt(mu / p) * e * math.sin(true_anomaly)
-        return OrbitState(
-            true_anomaly_rad=true_anomaly, radius_m=radius, radius_rate_m_s=radius_rate,
-            anomaly_rate_rad_s=anomaly_rate,
-            anomaly_accel_rad_s2=-2.0 * radius_rate * anomaly_rate / radius,
-            radius_accel_m_s2=radius * anomaly_rate**2 - mu / radius**2)
+        """:class:`OrbitState` at time t [s] from the epoch (Kepler's equation solved per new t).
+
+        A derivative evaluation asks for the same t several times (acceleration, Jacobian,
+        parameter partials): the last few states are memoised (exact: a pure function of t).
+        """
+        return _kepler_state(self.semi_major_axis_m, self.eccentricity, self.mu_sun_m3s2,
+                             self.mean_anomaly_at_epoch_rad, self.mean_motion_rad_s, float(t))
+
+
+@functools.lru_cache(maxsize=16)
+def _kepler_state(a, e, mu, mean_anomaly_at_epoch_rad, mean_motion_rad_s, t):
+    """OrbitState of a Kepler ellipse at t (see :meth:`KeplerOrbit.state`)."""
+    ecc_anomaly = solve_kepler(mean_anomaly_at_epoch_rad + mean_motion_rad_s * t, e)
+    cos_e, sin_e = math.cos(ecc_anomaly), math.sin(ecc_anomaly)
+    root = math.sqrt(1.0 - e * e)
+    true_anomaly = math.atan2(root * sin_e, cos_e - e)
+    radius = a * (1.0 - e * cos_e)
+    p = a * (1.0 - e * e)
+    anomaly_rate = math.sqrt(mu * p) / radius**2
+    radius_rate = math.sqrt(mu / p) * e * math.sin(true_anomaly)
+    return OrbitState(
+        true_anomaly_rad=true_anomaly, radius_m=radius, radius_rate_m_s=radius_rate,
+        anomaly_rate_rad_s=anomaly_rate,
+        anomaly_accel_rad_s2=-2.0 * radius_rate * anomaly_rate / radius,
+        radius_accel_m_s2=radius * anomaly_rate**2 - mu / radius**2)
 
 
 # ----------------------------------------------------------------------------- asteroid data
