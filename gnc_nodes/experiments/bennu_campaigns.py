@@ -32,14 +32,13 @@ table; mean total ΔV 2.759 m/s ± 10 % (Fig. 6.15).
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 from gnc_nodes.estimation.parameter_state import ParameterStateDynamics
 from gnc_nodes.experiments.onboard_campaign import DAY_S, CampaignConfig, run_campaign
-from gnc_nodes.experiments.parallel import imap_cases, resolve_jobs
+from gnc_nodes.experiments.parallel import collect_cases
 from gnc_nodes.models.centroid_camera import NARROW_CAMERA, WIDE_CAMERA
 from gnc_nodes.models.dv_meter import GATES_APPROACH
 from gnc_nodes.models.hill import MU_SUN_IAU_M3S2, SolarTide
@@ -208,15 +207,10 @@ def main(argv=None) -> int:
         parser.error(str(exc))
     cases = [(c, args.seed + k, args.days, shape, args.plots)
              for c in args.case for k in range(args.runs)]
-    jobs = resolve_jobs(args.jobs, len(cases))
-    print(f"{len(cases)} run(s) on {jobs} process(es); each prints when it ends", flush=True)
-    summaries = []
-    for s in imap_cases(_run_case, cases, jobs):
-        summaries.append(s)
-        print(f"{s['case']} seed {s['seed']}: {'completed' if s['completed'] else s['failure']}, "
-              f"{s['n_burns']} burns, total dV {s['total_dv_m_s']:.4f} m/s, end day "
-              f"{s['end_day']:.1f}, wall {s['wall_s']:.0f} s", flush=True)
-        if args.json:                   # after every run: a long campaign cut short keeps its runs
-            Path(args.json).write_text(json.dumps(summaries, indent=1, default=float))
+    summaries = collect_cases(
+        _run_case, cases, args.jobs, lambda s: (
+            f"{s['case']} seed {s['seed']}: {'completed' if s['completed'] else s['failure']}, "
+            f"{s['n_burns']} burns, total dV {s['total_dv_m_s']:.4f} m/s, end day "
+            f"{s['end_day']:.1f}, wall {s['wall_s']:.0f} s"), "run(s)", args.json)
     print(format_results(summaries))
     return 0

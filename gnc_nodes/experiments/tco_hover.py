@@ -81,7 +81,7 @@ import numpy as np
 
 from gnc_nodes.estimation.parameter_state import ParameterStateDynamics, pack_state
 from gnc_nodes.experiments.onboard_campaign import CampaignConfig, run_campaign
-from gnc_nodes.experiments.parallel import imap_cases, resolve_jobs
+from gnc_nodes.experiments.parallel import collect_cases
 from gnc_nodes.models.centroid_camera import NARROW_CAMERA, Camera
 from gnc_nodes.models.dv_meter import GATES_TCO, SIGMA_TAU_S, TCO_DV_METER, DvMeter, GatesModel
 from gnc_nodes.models.hill import AccelerationTerm, SolarTide
@@ -323,15 +323,12 @@ def main(argv=None) -> int:
         parser.error("--days must be >= 2 (one burn per day, the first at day 1)")
     configs = [HoverConfig(distance_m=d, days=args.days, seed=args.seed + k, design=args.design)
                for d in args.distance for k in range(args.runs)]
-    jobs = resolve_jobs(args.jobs, len(configs))
-    print(f"{len(configs)} case(s) of {args.days} days on {jobs} process(es); each prints "
-          "when it ends", flush=True)
-    summaries = []
-    for s in imap_cases(_run_summary, configs, jobs):
-        summaries.append(s)
-        print(f"d_hov {s['distance_m']:.0f} m seed {s['seed']}: total dV "
-              f"{s['total_dv_m_s']:.4f} m/s, {s['n_burns']} burns, final range error "
-              f"{s['range_error_final_m']:.2f} m, wall {s['wall_s']:.0f} s", flush=True)
+    summaries = collect_cases(
+        _run_summary, configs, args.jobs, lambda s: (
+            f"d_hov {s['distance_m']:.0f} m seed {s['seed']}: total dV "
+            f"{s['total_dv_m_s']:.4f} m/s, {s['n_burns']} burns, final range error "
+            f"{s['range_error_final_m']:.2f} m, wall {s['wall_s']:.0f} s"),
+        f"case(s) of {args.days} days")
     print(format_results(summaries))
     return 0
 
