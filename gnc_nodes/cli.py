@@ -169,6 +169,9 @@ def main(argv=None) -> int:
             elif info["guidance_mode"] == "tpbvp_hover":
                 what = (f"TPBVP transfers every {scenario.nodes.guidance.burn_interval_s:.0f} s, "
                         f"{info['body_frame']} frame")
+            elif info["guidance_mode"] == "command_table":
+                what = (f"command table {Path(info['command_table']).name} "
+                        f"({info['command_table_rows']} rows), {info['body_frame']} frame")
             else:
                 what = f"ZVS {info['zvs_type']}, h0 = {info['altitude_target_m']:.1f} m"
             print(f"{args.scenario}: valid ({len(expanded.node_params)} nodes, "

@@ -85,9 +85,10 @@ NODE_SPECS: dict[str, NodeSpec] = {
         publishes={"/{sc}/centroid_camera/observations": "gnc_msgs/msg/CentroidObservationArray",
                    ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
         subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
-                    "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment"},
+                    "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment",
+                    "/{sc}/guidance/image_request": "gnc_msgs/msg/ImageRequest"},
         description="Hill-frame centroid camera: direction to the body centre and apparent "
-                    "size R/r (Takahashi 2022 §5.1).",
+                    "size R/r (Takahashi 2022 §5.1), plus the images guidance requests.",
     ),
     "dv_meter": NodeSpec(
         executable="dv_meter",
@@ -118,10 +119,12 @@ NODE_SPECS: dict[str, NodeSpec] = {
         namespaced=True,
         publishes={"/{sc}/guidance/thrust_command": "gnc_msgs/msg/ThrustCommand",
                    "/{sc}/guidance/status": "gnc_msgs/msg/GuidanceStatus",
+                   "/{sc}/guidance/image_request": "gnc_msgs/msg/ImageRequest",
                    ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
         subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
                     "/{sc}/nav/estimate": "gnc_msgs/msg/NavEstimate"},
-        description="Hovering (GDTS), sliding descent, way-point translation or coasting.",
+        description="Hovering (GDTS), sliding descent, way-point translation, coasting, "
+                    "TPBVP hovering or an event-driven command table (Hill frame).",
     ),
     "bag_player": NodeSpec(
         executable="bag_player",

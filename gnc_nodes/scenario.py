@@ -140,7 +140,8 @@ class NavFilterParams(_Strict):
 
 
 class GuidanceParams(_Strict):
-    mode: Literal["gdts_hover", "sliding_descent", "translation", "coast", "tpbvp_hover"] = "gdts_hover"
+    mode: Literal["gdts_hover", "sliding_descent", "translation", "coast", "tpbvp_hover",
+                  "command_table"] = "gdts_hover"
     hover_point_m: Vec3                      # hover point, or the descent / translation / coast start
     deadband_half_width_m: Positive = 10.0
     thrust_to_gravity_ratio: Annotated[float, Field(ge=50, le=100)] = 80.0
@@ -151,7 +152,14 @@ class GuidanceParams(_Strict):
     phantom_iterations: Annotated[int, Field(ge=0, le=20)] = 1   # 1 = the thesis (Eq. 6.8)
     touchdown_target_m: Optional[Vec3] = None  # aim point for the touchdown miss (translation)
     burn_interval_s: Positive = 21600.0      # tpbvp_hover: transfer time = time between burns
-    burn_duration_s: Positive = 60.0         # tpbvp_hover: finite burn flying each transfer ΔV
+    burn_duration_s: Positive = 60.0         # tpbvp_hover, command_table: finite burn flying each ΔV
+    # command_table (Takahashi 2022 §6.1-§6.2): the table YAML, relative to the scenario file
+    command_table: str = ""
+    delta_t_s: Positive = 1800.0             # δt: lock at τ − 2δt, images at τ − 2δt, τ − δt, τ + δt
+    lock_window_s: Optional[Positive] = None  # τ − t below this locks τ; None: Δt_image + 2δt
+    event_horizon_s: Positive = 4 * 86400.0  # how far the prediction seeks a surface crossing
+    event_step_s: Positive = 3600.0          # sign-change sampling step of the prediction
+    toi_semi_major_axis_m: Positive = 1500.0  # TOI rows: geometric SMA a of Algorithm 2
 
 
 class RecorderParams(_Strict):
@@ -261,10 +269,10 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         if s.body.orbit not in HILL_ORBITS:
             problems.append(f"body.orbit: {s.body.orbit!r} is not a known heliocentric orbit; "
                             f"expected one of {', '.join(HILL_ORBITS)} (frame 'hill')")
-        if s.nodes.guidance.mode not in ("coast", "tpbvp_hover"):
+        if s.nodes.guidance.mode not in ("coast", "tpbvp_hover", "command_table"):
             problems.append(f"nodes.guidance.mode: '{s.nodes.guidance.mode}' flies in the "
-                            "body-fixed frame; body.frame 'hill' supports modes 'coast' and "
-                            "'tpbvp_hover'")
+                            "body-fixed frame; body.frame 'hill' supports modes 'coast', "
+                            "'tpbvp_hover' and 'command_table'")
         for sensor in ("lidar", "navcam"):
             if getattr(s.nodes, sensor) is not None:
                 problems.append(f"nodes.{sensor}: a body-fixed sensor; not available with "
@@ -296,6 +304,7 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         if g_t.burn_duration_s > s.frame_length_s:
             problems.append(f"nodes.guidance.burn_duration_s: {g_t.burn_duration_s} s is longer "
                             f"than a frame ({s.frame_length_s} s)")
+    problems += _command_table_checks(s, base_dir, hill)
     if s.nodes.truth_sim.disturbance_srp_fraction_sigma > 0 and not hill:
         problems.append("nodes.truth_sim.disturbance.srp_fraction_sigma: needs body.frame 'hill'")
     if s.nodes.feature_camera is not None and not hill:
@@ -326,6 +335,55 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
     elif g.waypoints_m or g.leg_durations_s:
         problems.append(f"nodes.guidance.waypoints_m: only for mode 'translation' (mode is '{g.mode}')")
     return problems
+
+
+def resolve_command_table(scenario: Scenario, base_dir: Path) -> Path:
+    """nodes.guidance.command_table as an absolute path (relative to the scenario file)."""
+    p = Path(scenario.nodes.guidance.command_table).expanduser()
+    return p if p.is_absolute() else (base_dir / p).resolve()
+
+
+def _command_table_checks(s: Scenario, base_dir: Path, hill: bool) -> list[str]:
+    """mode command_table: the table file loads and validates (its problems with their paths
+    in the table), a Hill frame, a lock window longer than 2δt."""
+    from gnc_nodes.flight.command_table import CommandTableError, load_command_table
+    g = s.nodes.guidance
+    key = "nodes.guidance.command_table"
+    if g.mode != "command_table":
+        return [f"{key}: only for mode 'command_table' (mode is '{g.mode}')"] \
+            if g.command_table else []
+    problems = [] if hill else ["nodes.guidance.mode: 'command_table' needs body.frame 'hill'"]
+    if not g.command_table:
+        return problems + [f"{key}: required for mode 'command_table'"]
+    path = resolve_command_table(s, base_dir)
+    if not path.is_file():
+        return problems + [f"{key}: file not found: {path}"]
+    try:
+        table = load_command_table(yaml.safe_load(path.read_text()), str(path))
+        problems += [f"{key}: {path.name}: rows.{i}.maneuver: policy rows need a decision "
+                     "policy; the guidance node has none" for i, r in enumerate(table.rows)
+                     if r.maneuver.type == "policy"]
+    except yaml.YAMLError as exc:
+        problems.append(f"{key}: {path} is not valid YAML: {exc}")
+    except CommandTableError as exc:
+        problems += [f"{key}: {path.name}: {p}" for p in exc.problems]
+    if g.lock_window_s is not None and g.lock_window_s <= 2 * g.delta_t_s:
+        problems.append(f"nodes.guidance.lock_window_s: {g.lock_window_s} s must exceed "
+                        f"2 delta_t_s ({2 * g.delta_t_s} s): the burn is designed at tau - 2 dt")
+    if s.nodes.centroid_camera is None:
+        problems.append("nodes.centroid_camera: mode 'command_table' requests its images "
+                        "around each burn (Takahashi 2022 §6.1.2); add the camera")
+    return problems
+
+
+def _table_info(s: Scenario, base_dir: Path) -> dict:
+    """Summary figures of the command table: its path and rows (note and repetitions)."""
+    from gnc_nodes.flight.command_table import load_command_table
+    path = resolve_command_table(s, base_dir)
+    table = load_command_table(yaml.safe_load(path.read_text()), str(path))
+    return {"command_table": str(path), "command_table_rows": len(table.rows),
+            "command_table_repetitions": [r.repetitions for r in table.rows],
+            "command_table_notes": [r.note for r in table.rows]}
 
 
 def body_parameters(s: Scenario, base_dir: Path) -> dict:
@@ -360,7 +418,7 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     if body.shape.contains(r0[None, :])[0]:
         raise ScenarioError(s.name, ["nodes.guidance.hover_point_m: inside the body"])
     setup = None
-    if g.mode not in ("translation", "coast", "tpbvp_hover"):
+    if g.mode not in ("translation", "coast", "tpbvp_hover", "command_table"):
         try:
             make_setup = iatns_descent_setup if g.mode == "sliding_descent" else hover_setup
             setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
@@ -413,7 +471,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     if s.nodes.feature_camera is not None:
         params["feature_camera"] = {**common, **bp, **s.nodes.feature_camera.model_dump()}
     if s.nodes.centroid_camera is not None:
-        params["centroid_camera"] = {**common, **bp, **s.nodes.centroid_camera.model_dump()}
+        params["centroid_camera"] = {**common, **bp, **s.nodes.centroid_camera.model_dump(),
+                                     "image_requests": g.mode == "command_table"}
     if s.nodes.dv_meter is not None:
         params["dv_meter"] = {**common, **s.nodes.dv_meter.model_dump()}
     nf = s.nodes.nav_filter
@@ -423,6 +482,14 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     params["nav_filter"] = {**common, **bp, **nf.model_dump(), "initial_state": x_est.tolist(),
                             "start_time_s": s.start_time_s}
     gp = g.model_dump(exclude={"waypoints_m", "leg_durations_s", "touchdown_target_m"})
+    if g.mode == "command_table":
+        gp["command_table"] = str(resolve_command_table(s, base_dir))
+        if g.lock_window_s is None:          # Δt + 2δt with Δt the camera's image interval
+            gp["lock_window_s"] = s.nodes.centroid_camera.image_interval_s + 2 * g.delta_t_s
+    else:
+        gp.pop("command_table")
+    if gp["lock_window_s"] is None:
+        gp.pop("lock_window_s")
     if g.mode == "translation":
         gp.update(waypoints_m=[float(c) for w in g.waypoints_m for c in w],
                   leg_durations_s=[float(d) for d in g.leg_durations_s])
@@ -444,6 +511,7 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                 "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
                 "thrust_m_s2": setup.thrust_max} if setup is not None else {}),
             "guidance_mode": g.mode, "body_frame": s.body.frame,
+            **(_table_info(s, base_dir) if g.mode == "command_table" else {}),
             "waypoints_m": [list(w) for w in g.waypoints_m],
             "leg_end_times_s": (s.start_time_s + np.cumsum(g.leg_durations_s)).tolist(),
             "resonance_radius_m": float((body.gm / body.spin_rate**2) ** (1 / 3)),

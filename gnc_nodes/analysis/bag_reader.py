@@ -374,6 +374,16 @@ class GuidanceData:
     predicted_crossing_s: np.ndarray = field(default_factory=_f)    # [s] NaN if none
     burns_planned: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     delta_v_commanded_total: np.ndarray = field(default_factory=_f)  # [m/s]
+    # command_table mode (row -1, "" and NaN otherwise, and in bags older than these fields)
+    table_row: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))  # 0-based
+    table_repetition: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    event_source: np.ndarray = field(default_factory=lambda: np.empty(0, str))
+    predicted_event_s: np.ndarray = field(default_factory=_f)       # [s] τ, NaN if none
+    event_surface_value: np.ndarray = field(default_factory=_f)     # S [m] or t − τ [s]
+    burn_locked: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    burn_designed: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    table_completed: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    table_burns: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
 
     def __len__(self):
         return len(self.t)
@@ -617,7 +627,16 @@ def _guidance(msgs) -> GuidanceData:
         mode=np.array([m.mode for m in msgs], dtype=str), zvs_type=np.array([m.zvs_type for m in msgs], dtype=str),
         altitude_estimate=a[:, 1], altitude_target=a[:, 2], deadband_half_width=a[:, 3],
         predicted_crossing_s=a[:, 4], burns_planned=np.array([m.burns_planned for m in msgs], np.int64),
-        delta_v_commanded_total=a[:, 5])
+        delta_v_commanded_total=a[:, 5],
+        table_row=np.array([getattr(m, "table_row", -1) for m in msgs], np.int64),
+        table_repetition=np.array([getattr(m, "table_repetition", 0) for m in msgs], np.int64),
+        event_source=np.array([getattr(m, "event_source", "") for m in msgs], dtype=str),
+        predicted_event_s=np.array([getattr(m, "predicted_event_s", np.nan) for m in msgs], float),
+        event_surface_value=np.array([getattr(m, "event_surface_value", np.nan) for m in msgs], float),
+        burn_locked=np.array([getattr(m, "burn_locked", False) for m in msgs], bool),
+        burn_designed=np.array([getattr(m, "burn_designed", False) for m in msgs], bool),
+        table_completed=np.array([getattr(m, "table_completed", False) for m in msgs], bool),
+        table_burns=np.array([getattr(m, "table_burns", 0) for m in msgs], np.int64))
 
 
 def _thrust(msgs) -> ThrustData:
@@ -687,6 +706,7 @@ def run_topics(spacecraft: str) -> dict[str, str]:
         "centroid_camera": f"{ns}/centroid_camera/observations",
         "dv_meter": f"{ns}/dv_meter/measurements", "executed_thrust": f"{ns}/truth/executed_thrust",
         "guidance": f"{ns}/guidance/status", "thrust": f"{ns}/guidance/thrust_command",
+        "image_request": f"{ns}/guidance/image_request",
         "body": "/truth/body", "ticks": "/gnc/tick", "acks": "/gnc/ack", "clock": "/clock",
     }
 

@@ -41,7 +41,7 @@ SI units (m, s) in the Hill frame of :mod:`gnc_nodes.models.hill`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Annotated, Callable, Literal, Optional, Union
 
 import numpy as np
@@ -49,6 +49,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from scipy.optimize import brentq
 
 from gnc_nodes.flight.tpbvp import TransferSolution, solve_tpbvp
+from gnc_nodes.flight.tpbvp_hover import burn_in_frame, finite_burn
 
 __all__ = ["TimeEvent", "PlaneEvent", "CoordinateEvent", "SphereEvent",
            "AccelerationPlaneEvent", "TransferPlaneEvent", "HoverManeuver", "TransferManeuver",
@@ -56,10 +57,13 @@ __all__ = ["TimeEvent", "PlaneEvent", "CoordinateEvent", "SphereEvent",
            "CommandRow",
            "CommandTable", "CommandTableError", "load_command_table", "approach_target_x",
            "EventPrediction", "BurnCommand", "CommandTableExecutor",
-           "DEFAULT_CONTINGENCY_DELAY_S"]
+           "TableFrameStatus", "CommandTableGuidance",
+           "DEFAULT_CONTINGENCY_DELAY_S", "DEFAULT_DELTA_T_S"]
 
-#: 2.5 δt with the thesis's δt = 30 min measurement-processing margin (§6.1.2, §6.2.2).
-DEFAULT_CONTINGENCY_DELAY_S = 2.5 * 1800.0
+#: δt = 30 min, the thesis's measurement-processing margin (§6.1.2).
+DEFAULT_DELTA_T_S = 1800.0
+#: 2.5 δt (§6.1.2, §6.2.2).
+DEFAULT_CONTINGENCY_DELAY_S = 2.5 * DEFAULT_DELTA_T_S
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -410,6 +414,16 @@ class CommandTableExecutor:
             return self.last_burn_time_s + self.last_transfer_duration_s
         return self.last_burn_time_s + float(event.after_previous_burn_s)
 
+    def event_value(self, t_s, state):
+        """The current row's primary event function at the estimate (t_s, state (6,)):
+        S(r) [m] for a surface, t − τ [s] for a time event; NaN when the table is done."""
+        if self.done:
+            return float("nan")
+        ev = self.current_row.event
+        if isinstance(ev, TimeEvent):
+            return float(t_s) - self._time_event_epoch(ev)
+        return self.surface_function(ev, t_s)(np.asarray(state, float)[:3])
+
     # ------------------------------------------------------------------ prediction
     def predict(self, t_s, state):
         """Next event of the current row from the estimate (t_s, state (6,)); None when done.
@@ -538,3 +552,123 @@ class CommandTableExecutor:
         """predict + execute in one call: (prediction, burn), or (None, None) when done."""
         pred = self.predict(t_s, state)
         return (None, None) if pred is None else (pred, self.execute(pred))
+
+
+# ----------------------------------------------------------------------------- frame planner
+@dataclass
+class TableFrameStatus:
+    """Command-table state after planning one frame (GuidanceStatus fields).
+
+    row_index: 0-based row of the next or locked event (−1 once completed); repetition
+    (1-based); source of the predicted event ("" if none); predicted_event_s τ [s] (NaN if
+    none); surface_value: :meth:`CommandTableExecutor.event_value` at the estimate; locked,
+    designed: τ fixed / its burn designed; completed; burns: burns designed so far.
+    """
+
+    row_index: int
+    repetition: int
+    source: str
+    predicted_event_s: float
+    surface_value: float
+    locked: bool
+    designed: bool
+    completed: bool
+    burns: int
+
+
+class CommandTableGuidance:
+    """Flies a command table frame by frame with the thesis's timing (Takahashi 2022 §6.1.2).
+
+    Per frame, from the estimate x (6,) [m, m/s] at the frame start t (Hill frame):
+
+    1. while no burn is locked or pending, predict the next event with ``executor``
+       (:meth:`CommandTableExecutor.predict`) after every navigation update (the thesis's EKF
+       prediction per image; between updates the cached prediction stands);
+    2. lock rule: once τ − t < ``lock_window_s`` (Δt_image + 2δt) τ is fixed for good and
+       images are requested at τ − 2δt, τ − δt and τ + δt (those later than t);
+    3. at the first frame start t ≥ τ − 2δt the burn is designed from that estimate
+       (propagated to τ by the executor's predictor; :meth:`CommandTableExecutor.execute`,
+       which advances the table) and flown as a finite burn of ``burn_duration_s`` from τ
+       (:func:`gnc_nodes.flight.tpbvp_hover.finite_burn`, split at frame boundaries);
+    4. the next event is predicted only from an estimate after the burn's end (the ΔV
+       meter's reading inserted). A missed surface gives the executor's contingency event
+       (2.5 δt after the update), locked and flown the same way.
+
+    δt = ``delta_t_s`` [s]. ``history`` (the executor's) keeps every designed burn.
+    """
+
+    def __init__(self, executor: CommandTableExecutor, burn_duration_s=60.0,
+                 delta_t_s=DEFAULT_DELTA_T_S, lock_window_s=7200.0 + 2 * DEFAULT_DELTA_T_S):
+        if not burn_duration_s > 0 or not delta_t_s > 0 or not lock_window_s > 2 * delta_t_s:
+            raise ValueError("need burn_duration_s > 0, delta_t_s > 0 and "
+                             "lock_window_s > 2 delta_t_s")
+        self.executor = executor
+        self.burn_duration_s = float(burn_duration_s)
+        self.delta_t_s = float(delta_t_s)
+        self.lock_window_s = float(lock_window_s)
+        self.prediction: Optional[EventPrediction] = None   # cached, not locked
+        self.locked: Optional[EventPrediction] = None
+        self.pending = None                                  # designed Burn not yet flown
+        self.designed: list = []                             # (BurnCommand, Burn) pairs
+
+    @property
+    def done(self):
+        """Table completed and its last burn flown (or under way)."""
+        return self.executor.done and self.locked is None
+
+    def plan_frame(self, t_start, t_end, x_estimate, updated=True):
+        """Burns of [t_start, t_end) [s], image requests [(time_s, label)] and the status.
+
+        updated: the estimate took a measurement this frame (re-predict); a frame without
+        one reuses the cached prediction. Raises RuntimeError naming the row if the burn
+        design fails (e.g. a TPBVP that does not converge).
+        """
+        ex = self.executor
+        x = np.asarray(x_estimate, float).reshape(6)
+        requests = []
+        if self.pending is not None and self.pending.end_s <= t_start:
+            self.pending = None
+        if self.locked is None and self.pending is None and not ex.done:
+            if self.prediction is None or updated:
+                self.prediction = ex.predict(t_start, x)
+            pred = self.prediction
+            if pred.time_s - t_start < self.lock_window_s:
+                self.locked, self.prediction = pred, None
+                tau, dt = pred.time_s, self.delta_t_s
+                requests = [(t, label) for t, label in ((tau - 2 * dt, "tau-2dt"),
+                                                        (tau - dt, "tau-dt"), (tau + dt, "tau+dt"))
+                            if t > t_start]
+        just_designed = False
+        if self.locked is not None and t_start >= self.locked.time_s - 2 * self.delta_t_s - 1e-6:
+            lock = self.locked
+            tau = max(lock.time_s, t_start)
+            x_tau = ex.predictor(x, t_start, tau) if tau > t_start else x.copy()
+            try:
+                cmd = ex.execute(replace(lock, time_s=tau, state=x_tau))
+            except Exception as exc:
+                raise RuntimeError(f"command table row {lock.row_index + 1} repetition "
+                                   f"{lock.repetition} ({lock.source} event at t = {tau:.0f} s): "
+                                   f"burn design failed: {exc}") from exc
+            self.pending = finite_burn(tau, cmd.delta_v_m_s, self.burn_duration_s)
+            self.designed.append((cmd, self.pending))
+            self.locked, just_designed = None, True
+        burns = []
+        if self.pending is not None:
+            piece = burn_in_frame(self.pending, t_start, t_end)
+            if piece is not None:
+                burns.append(piece)
+        shown = self.locked or self.prediction
+        if just_designed:
+            shown_cmd = self.designed[-1][0]
+            row, rep, source, tau = (shown_cmd.row_index, shown_cmd.repetition, shown_cmd.source,
+                                     shown_cmd.time_s)
+        elif shown is not None:
+            row, rep, source, tau = shown.row_index, shown.repetition, shown.source, shown.time_s
+        else:
+            row, rep, source, tau = (-1 if ex.done else ex.row_index), ex.repetition, "", float("nan")
+        status = TableFrameStatus(
+            row_index=int(row), repetition=int(rep), source=source,
+            predicted_event_s=float(tau), surface_value=float(ex.event_value(t_start, x)),
+            locked=self.locked is not None or just_designed, designed=just_designed,
+            completed=ex.done, burns=len(self.designed))
+        return burns, requests, status

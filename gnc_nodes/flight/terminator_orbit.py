@@ -66,7 +66,8 @@ __all__ = [
     "SOLAR_PRESSURE_1AU_TAKAHASHI_N_M2", "MU_SUN_IAU_M3S2", "AU_M",
     "srp_acceleration", "srp_strength_angle", "equilibrium_offset", "optimal_offset",
     "offset_eccentricity_bias", "effective_sma_scale", "effective_semi_major_axis",
-    "TerminatorOrbitDesign", "design_terminator_orbit", "state_from_elements",
+    "TerminatorOrbitDesign", "design_terminator_orbit", "design_insertion_at",
+    "state_from_elements",
     "classical_elements", "osculating_elements", "propagate_samples",
     "refine_periodic_orbit", "METHODS", "ZonalField", "zonal_gravity",
     "zonal_frozen_correction", "averaged_element_rates",
@@ -336,6 +337,25 @@ def design_terminator_orbit(a_m, mu_m3s2, srp_accel_m_s2, frame_rate_rad_s, meth
         element_sma_m=float(a_el), strength_angle_rad=lam, eccentricity=e, offset_m=x0,
         h_vec=h_vec, e_vec=e_vec, inclination_rad=inc, raan_rad=raan, argp_rad=argp,
         true_anomaly_rad=f, method=method)
+
+
+def design_insertion_at(t_s, orbit, a_m, mu_m3s2, srp_accel_1au_m_s2, c_srp=1.0, **design):
+    """Onboard TOI design at time t_s [s] (§6.2.3): :func:`design_terminator_orbit` with the
+    SRP magnitude a_SRP = C_SRP a_1AU (1 AU / r_A)² and Ḟ = θ̇ of the asteroid's orbit at t_s.
+
+    orbit: ``state(t) -> OrbitState`` (:class:`gnc_nodes.models.hill.KeplerOrbit`); a_m:
+    geometric SMA [m]; mu_m3s2: asteroid GM [m³/s²] (the filter's estimate, else nominal);
+    srp_accel_1au_m_s2: nominal spacecraft SRP at 1 AU [m/s²]; c_srp: dimensionless SRP
+    scale (estimated, else 1). ``design``: keyword arguments of :func:`design_terminator_orbit`
+    (method, sun_pointing, at_apoapsis, ...). Returns :class:`TerminatorOrbitDesign`.
+    """
+    if not (mu_m3s2 > 0 and c_srp > 0 and srp_accel_1au_m_s2 > 0 and a_m > 0):
+        raise ValueError(f"terminator-orbit design needs a_m, mu, C_SRP and a_SRP > 0 (got a = "
+                         f"{a_m} m, mu = {mu_m3s2} m^3/s^2, C_SRP = {c_srp}, "
+                         f"a_SRP(1 AU) = {srp_accel_1au_m_s2} m/s^2)")
+    st = orbit.state(float(t_s))
+    a_srp = float(c_srp) * float(srp_accel_1au_m_s2) * (AU_M / st.radius_m) ** 2
+    return design_terminator_orbit(a_m, float(mu_m3s2), a_srp, st.anomaly_rate_rad_s, **design)
 
 
 def osculating_elements(states, mu_m3s2, frame_rates_rad_s, offset_m=0.0, scaled=False):

@@ -18,7 +18,23 @@ import numpy as np
 from gnc_nodes.flight.tpbvp import TPBVPConvergenceError, solve_tpbvp
 from gnc_nodes.models.thrust import Burn
 
-__all__ = ["TransferHoverGuidance", "TransferPlan"]
+__all__ = ["TransferHoverGuidance", "TransferPlan", "finite_burn", "burn_in_frame"]
+
+
+def finite_burn(t_s, delta_v_m_s, burn_duration_s) -> Burn:
+    """The impulse ΔV (3,) [m/s] at t_s [s] flown as a constant acceleration ΔV / duration
+    from t_s for ``burn_duration_s`` [s] (the one home of this finite-burn rule)."""
+    if not burn_duration_s > 0:
+        raise ValueError(f"burn_duration_s must be > 0, got {burn_duration_s}")
+    return Burn(float(t_s), float(burn_duration_s),
+                np.asarray(delta_v_m_s, float).reshape(3) / float(burn_duration_s))
+
+
+def burn_in_frame(burn: Burn, t_start, t_end):
+    """The part of ``burn`` inside the frame [t_start, t_end) [s] (a Burn, or None): a burn
+    that straddles a frame boundary is flown as contiguous pieces, one per frame."""
+    a, b = max(burn.start_s, t_start), min(burn.end_s, t_end)
+    return Burn(a, b - a, burn.acc) if b > a else None
 
 
 @dataclass
@@ -78,7 +94,7 @@ class TransferHoverGuidance:
                                   t_burn + self.interval, v_before_m_s=x[3:])
             except TPBVPConvergenceError as exc:
                 raise RuntimeError(f"hover transfer at t = {t_burn:.0f} s: {exc}") from None
-            burn = Burn(t_burn, self.burn_duration, sol.delta_v_m_s / self.burn_duration)
+            burn = finite_burn(t_burn, sol.delta_v_m_s, self.burn_duration)
             self.plans.append(TransferPlan(t_burn, sol.delta_v_m_s, burn, sol.iterations,
                                            sol.method))
             burns.append(burn)

@@ -5,7 +5,11 @@ Every ``image_interval_s`` (t = n × interval, including the epoch in the initia
 CentroidObservationArray: Y1 = −r̂ and Y2 = R/r with σ_θ = IFOV √(1 + (r_ref/r)²)
 (Eq. 5.5), IFOV = ``fov_deg`` / ``pixels``; an image in which the body overfills the field of
 view (Eq. 5.6) is published with ``valid = false``. R is the body's volume-equivalent mean
-radius (``SmallBody.mean_radius_m``). The physics is
+radius (``SmallBody.mean_radius_m``). With ``image_requests`` it also takes the images guidance asks for on
+``guidance/image_request`` (Takahashi 2022 §6.1.2: τ − 2δt, τ − δt, τ + δt around each
+burn), each in the frame whose interval (t_start, t_end] holds its time; the request of frame
+k+1 is sent with guidance's command in frame k, so it is a lockstep input (deterministic).
+The physics is
 :class:`gnc_nodes.models.centroid_camera.CentroidCameraModel`. Needs ``body.frame: hill``.
 See docs/nodes.md.
 """
@@ -15,10 +19,11 @@ import math
 
 import numpy as np
 
-from gnc_msgs.msg import CentroidObservation, CentroidObservationArray, TrajectorySegment
+from gnc_msgs.msg import (CentroidObservation, CentroidObservationArray, ImageRequest,
+                          TrajectorySegment)
 from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel
 from gnc_nodes.nodes.feature_camera import _positions
-from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
+from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body
 from gnc_nodes.nodes.sensor_common import sample_times
 
@@ -33,6 +38,7 @@ class CentroidCamera(LockstepNode):
         self.declare_parameter("fov_deg", 60.0)
         self.declare_parameter("pixels", 1000)
         self.declare_parameter("r_ref_m", 1000.0)
+        self.declare_parameter("image_requests", False)   # take guidance's requested images
         self.interval_s = float(self.get_parameter("image_interval_s").value)
         fov_deg = float(self.get_parameter("fov_deg").value)
         pixels = int(self.get_parameter("pixels").value)
@@ -46,6 +52,13 @@ class CentroidCamera(LockstepNode):
         self.pub = self.counted_publisher(CentroidObservationArray,
                                           "centroid_camera/observations")
         self.add_input("segment", TrajectorySegment, f"/{self.spacecraft}/truth/segment")
+        self.requested: list[float] = []      # requested image times not yet taken [s]
+        if self.get_parameter("image_requests").value:
+            self.add_input("requests", ImageRequest, "guidance/image_request",
+                           required_from_frame=1)
+        else:   # the graph's wiring is static (graph.NODE_SPECS): subscribed, requests unused
+            self.create_subscription(ImageRequest, "guidance/image_request", lambda _m: None,
+                                     LOCKSTEP_QOS)
 
     def on_frame(self, tick, inputs) -> None:
         out = CentroidObservationArray()
@@ -59,10 +72,20 @@ class CentroidCamera(LockstepNode):
         n0 = tick.t_start_s * rate
         if tick.frame == 0 and abs(n0 - round(n0)) < 1e-9:
             times = np.array([tick.t_start_s])     # the epoch: as feature_camera
+        times = np.union1d(times, self._requested_in(tick, inputs.get("requests")))
         if times.size:
             r = _positions(inputs["segment"], times)
             out.samples = [self._sample(t, rk) for t, rk in zip(times.tolist(), r)]
         self.pub.publish(out)
+
+    def _requested_in(self, tick, request) -> np.ndarray:
+        """Requested times in (t_start, t_end] of this frame (ns-rounded as the grid); times
+        already past are dropped (a request is always for a later frame)."""
+        if request is not None:
+            self.requested.extend(float(t) for t in request.times_s)
+        take = [t for t in self.requested if tick.t_start_s < t <= tick.t_end_s]
+        self.requested = [t for t in self.requested if t > tick.t_end_s]
+        return np.round(np.asarray(take, float) * 1e9) / 1e9
 
     def _sample(self, t: float, r) -> CentroidObservation:
         s = CentroidObservation()

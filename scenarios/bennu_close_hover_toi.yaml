@@ -1,0 +1,66 @@
+# Event-driven close hovering and terminator-orbit insertion at 101955 Bennu (Takahashi 2022
+# §6.1-§6.2.3, check E2; notes takahashi_2022_autonomous_exploration.md §4.2, §5.5 E2, §6): the
+# command table of Tab. 6.5 (scenarios/command_tables/bennu_e2_tab_6_5.yaml, 19 rows: 10-day
+# holds at x = -10, -8, -5, -2 km, 30-day holds at r4, r5, r6 on S_acc with the S_transfer backup,
+# the z = 2 km correction burn to the terminator-orbit insertion point, TOI at a = 1.5 km) walked
+# by guidance mode command_table: the next event predicted after every image, the burn time
+# locked when tau - t < 2 h + 2 dt, images requested at tau - 2 dt, tau - dt and tau + dt
+# (dt = 30 min), the TPBVP burn designed at tau - 2 dt from the estimate and flown as a 60-s burn,
+# a contingency burn 2.5 dt after an update that finds no event. The TOI is designed on board
+# (Algorithm 2) from the estimated C_SRP and mu when nav_filter estimates them, else nominal.
+# Start, prior, truth, sensors and filter as bennu_hover.yaml (E2 start, Tab. 6.4 prior, 60 deg
+# camera every 2 h, dv_meter, UKF on position and velocity); the same simpler fidelity split:
+# truth, filter and guidance fly the same 4x4 SH body model (thesis: truth 5x5 + box-wing SRP,
+# guidance circular Hill point mass). Thesis result: every run completes the table, mean total
+# delta-v 2.759 m/s (Fig. 6.15). Not in CI (a few minutes of wall time): gnc run this file.
+name: bennu_close_hover_toi
+description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF
+seed: 6
+duration_s: 13996800.0         # 162 days (the table ends near day 158)
+frame_length_s: 1800.0         # 30 min; images every 4 frames
+spacecraft: sc1
+frame_id: bennu_hill
+body:
+  name: bennu
+  model: polyhedron
+  shape_file: ../../shared/data/shapes/bennu_1474.obj
+  density_kg_m3: 1249.4        # mu / (G 4/3 pi 246^3), only used if gm_m3_s2 = 0
+  gm_m3_s2: 5.2                # Tab. 6.1
+  harmonic_degree: 4
+  spin_period_s: 15444.0       # 4.29 h
+  frame: hill
+  orbit: bennu                 # A = 1.126 AU, E = 0.2, perihelion at t = 0 (Tab. 6.1)
+  srp_accel_1au_m_s2: 1.01333e-7   # P0 (1 + 0.4) / 63 kg/m^2 (small_bodies.BENNU.spacecraft)
+initial_state:                 # E2 start (notes §5.5): r0 = [-10.0, 0.144, -0.0764] km
+  offset_m: [0.0, 144.0, -76.4]
+  velocity_m_s: [-1.08e-2, -1.55e-3, -5.39e-5]
+score_after_s: 172800.0        # after the first hover burn
+nodes:
+  truth_sim:
+    thrust.magnitude_sigma: 0.02
+    thrust.pointing_sigma_rad: 0.001
+    escape_radius_m: 50000.0
+  centroid_camera:
+    image_interval_s: 7200.0   # 2 h (§6.1.2)
+    fov_deg: 60.0
+    pixels: 1000
+    r_ref_m: 1000.0
+  dv_meter:
+    sigma_dv_m_s: 1.0e-4       # σ_ΔV,meas = 0.1 mm/s (A7)
+    sigma_tau_s: 60.0
+  nav_filter:
+    filter_type: ukf
+    sensors: [centroid_camera, dv_meter]
+    accel_noise_psd: 1.0e-13
+    gate_sigma: 5.0
+    # Tab. 6.4: sigma_rx 31.6 m, sigma_ry,rz 1 m, sigma_vx 0.141 mm/s, sigma_vy,vz 0.2 mm/s (cm/s reading)
+    initial_sigma: [31.6, 1.0, 1.0, 1.41e-4, 2.0e-4, 2.0e-4]
+  guidance:
+    mode: command_table
+    hover_point_m: [-10000.0, 0.0, 0.0]   # the home position (the table's first hover point)
+    command_table: command_tables/bennu_e2_tab_6_5.yaml
+    burn_duration_s: 60.0
+    delta_t_s: 1800.0          # dt (§6.1.2): lock window 2 h + 2 dt from the camera's interval
+    event_horizon_s: 345600.0  # 4 days of prediction (2-day transfers)
+    toi_semi_major_axis_m: 1500.0
+  recorder: {}
