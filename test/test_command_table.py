@@ -329,3 +329,121 @@ def test_tab_6_6_with_a_policy_campaign():
     assert [b.source for b in burns[1:4]] == ["alternative"] * 3
     assert np.diff([b.time_s for b in burns]).tolist() == [6 * 3600.0, 3 * 3600.0, 3 * 3600.0, 3 * 3600.0]
     assert len(steps) == 3
+
+
+# ----------------------------------------------------------------------------- frame planner
+def straight_line(x, t0, t1):
+    """Exact predictor of force-free motion: r(t1) = r(t0) + v (t1 − t0)."""
+    out = np.array(x, float)
+    out[:3] += out[3:] * (t1 - t0)
+    return out
+
+
+V_TO = np.array([0.0, 0.02, 0.0])      # the fake insertion velocity of the TOI rows below
+
+
+def _frame_guidance(rows, **kw):
+    ex = ct.CommandTableExecutor(rows, guidance_dynamics=None, predictor=straight_line,
+                                 sample_step_s=600.0, last_burn_time_s=0.0,
+                                 toi_designer=lambda t, x: (x[:3], V_TO))
+    return ct.CommandTableGuidance(ex, burn_duration_s=60.0, **kw)
+
+
+def _fly(planner, x0, frame_s=1800.0, n_frames=80):
+    """Plan frame after frame on the exact straight line (the burn applied at its end)."""
+    x, log = np.array(x0, float), []
+    for k in range(n_frames):
+        t0 = k * frame_s
+        burns, requests, status = planner.plan_frame(t0, t0 + frame_s, x)
+        log.append((t0, burns, requests, status))
+        x = straight_line(x, t0, t0 + frame_s)
+        for b in burns:
+            x[3:] += b.acc * b.duration_s
+    return log
+
+
+TOI_AT_X0 = [{"event": {"type": "coordinate", "axis": "x", "value_m": 0.0},
+              "maneuver": {"type": "toi"}}]
+
+
+def test_lock_rule_image_requests_and_design_at_tau_minus_2dt():
+    """§6.1.2 timing (notes §3.3, §2.1 cadence), δt = 30 min, Δt = 2 h, 30-min frames: x =
+    −1007.8 m + 0.01 m/s t crosses x = 0 (− → +) at τ = 100780 s (exact; Brent 1 ms + 1-ms
+    nudge: tolerance 2 ms). Lock once τ − t < Δt + 2δt = 10800 s: first frame start t > 89980
+    s is 90000 s; images requested then at τ − 2δt, τ − δt, τ + δt; the burn designed at the
+    first frame start ≥ τ − 2δt = 97180 s, i.e. 97200 s; flown from τ for 60 s, split at the
+    frame boundary 100800 s into 20 s + 40 s pieces whose ΔV sums to v_TO − v (1e-12)."""
+    log = _fly(_frame_guidance(TOI_AT_X0), [-1007.8, 0, 0, 0.01, 0, 0])
+    tau = 100780.0
+    locked = [(t, s) for t, _, _, s in log if s.locked]
+    assert locked[0][0] == 90000.0 and locked[0][1].predicted_event_s == pytest.approx(tau, abs=2e-3)
+    requests = [r for _, _, rs, _ in log for r in rs]
+    assert [label for _, label in requests] == ["tau-2dt", "tau-dt", "tau+dt"]
+    np.testing.assert_allclose([t for t, _ in requests], [tau - 3600, tau - 1800, tau + 1800],
+                               atol=2e-3)
+    assert all(t == 90000.0 for t, _, rs, _ in log if rs)          # requested once, at the lock
+    designed = [t for t, _, _, s in log if s.designed]
+    assert designed == [97200.0]
+    pieces = [b for _, bs, _, _ in log for b in bs]
+    assert [round(b.duration_s, 2) for b in pieces] == [20.0, 40.0]
+    assert pieces[0].start_s == pytest.approx(tau, abs=2e-3) and pieces[1].start_s == 100800.0
+    dv = sum(b.acc * b.duration_s for b in pieces)
+    np.testing.assert_allclose(dv, V_TO - [0.01, 0, 0], atol=1e-12)
+    final = log[-1][3]
+    assert final.completed and final.row_index == -1 and final.burns == 1
+
+
+def test_missed_surface_gives_a_locked_contingency_burn():
+    """§6.2.2 / notes §3.3: the spacecraft already past x = 0 moving +x never has S go
+    − → +: no event on the prediction, so the contingency burn 2.5 δt = 4500 s after the
+    update; it is inside the lock window at once (images at 900, 2700 and 6300 s), designed
+    at the first frame start ≥ τ − 2δt = 900 s (1800 s) and flown at 4500 s exactly."""
+    planner = _frame_guidance(TOI_AT_X0, lock_window_s=10800.0)
+    planner.executor.horizon_s = 86400.0
+    log = _fly(planner, [10.0, 0, 0, 0.01, 0, 0], n_frames=6)
+    t0, _, requests, status = log[0]
+    assert status.source == "contingency" and status.predicted_event_s == 4500.0
+    assert [t for t, _ in requests] == [900.0, 2700.0, 6300.0]
+    assert [t for t, _, _, s in log if s.designed] == [1800.0]
+    pieces = [b for _, bs, _, _ in log for b in bs]
+    assert len(pieces) == 1 and pieces[0].start_s == 4500.0 and pieces[0].duration_s == 60.0
+
+
+def test_next_event_waits_for_the_burn_and_rows_advance():
+    """Two rows on x = 0 and then x = 50 m (TOI rows: ΔV = v_TO − v, analytic): the second
+    event is predicted only from an estimate after the first burn's end; after the burn the
+    motion is along y at 0.02 m/s, so x = 50 m is never crossed and the second row's burn is
+    the contingency one, 2.5 δt after the first post-burn update (frame start 102600 s; τ =
+    107100 s), designed at the first frame start ≥ τ − 2δt = 103500 s: 104400 s. Horizon 2 days
+    (the first crossing is 1.17 days ahead)."""
+    rows = TOI_AT_X0 + [{"event": {"type": "coordinate", "axis": "x", "value_m": 50.0},
+                         "maneuver": {"type": "toi"}}]
+    planner = _frame_guidance(rows)
+    planner.executor.horizon_s = 2 * DAY
+    log = _fly(planner, [-1007.8, 0, 0, 0.01, 0, 0], n_frames=62)
+    ev = [(t, s) for t, _, _, s in log if s.designed]
+    assert [t for t, _ in ev] == [97200.0, 104400.0]
+    assert [s.source for _, s in ev] == ["primary", "contingency"]
+    first_after = next(s for t, _, _, s in log if t >= 102600.0)
+    assert first_after.row_index == 1 and first_after.predicted_event_s == 102600.0 + 4500.0
+    assert log[-1][3].completed
+
+
+def test_onboard_toi_strength_angle_at_any_point_of_bennus_orbit():
+    """Notes §8 derived value: Λ(a = 1.5 km, B = 63, E = 0.2) = 85.42° (geometric a, method
+    'offset'), the same anywhere on the orbit since a_SRP and Ḟ both scale as 1/d² (§3.1.3);
+    checked at perihelion and 100 days later to 0.01° (the printed rounding). C_SRP scales
+    a_SRP: 1.2 C_SRP gives tan Λ × 1.2 (1e-12)."""
+    from gnc_nodes.flight.terminator_orbit import design_insertion_at
+    from gnc_nodes.models.hill import hill_orbit
+    preset, mu_sun = hill_orbit("bennu")
+    orbit = preset.orbit(0.0, mu_sun)
+    for t in (0.0, 100 * DAY):
+        d = design_insertion_at(t, orbit, 1500.0, 5.2, 1.01333e-7, method="offset")
+        assert math.degrees(d.strength_angle_rad) == pytest.approx(85.42, abs=0.01)
+    d1 = design_insertion_at(0.0, orbit, 1500.0, 5.2, 1.01333e-7, method="offset")
+    d12 = design_insertion_at(0.0, orbit, 1500.0, 5.2, 1.01333e-7, c_srp=1.2, method="offset")
+    assert math.tan(d12.strength_angle_rad) == pytest.approx(1.2 * math.tan(d1.strength_angle_rad),
+                                                             rel=1e-12)
+    with pytest.raises(ValueError, match="C_SRP"):
+        design_insertion_at(0.0, orbit, 1500.0, 5.2, 1.01333e-7, c_srp=0.0)

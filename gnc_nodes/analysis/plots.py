@@ -325,12 +325,50 @@ def plot_descent(run, path, info) -> Path:
     return _save(fig, path)
 
 
+# --------------------------------------------------------------------------- command table
+def plot_command_table(run, path, info) -> Path:
+    """Command-table timeline (issue #6 item 8): row index and event-surface value of the
+    guidance status per frame, the predicted / locked event times, and the burns by source."""
+    from .summary import command_table_events
+    fig = _fig(12, 7.5)
+    ax_row, ax_s = fig.subplots(2, 1, sharex=True)
+    fig.suptitle(_title(run, info, "Command-table timeline"))
+    g = run.guidance
+    if not len(g) or (g.table_row < 0).all() and not g.table_completed.any():
+        _no_data(ax_row, "command-table guidance status")
+        return _save(fig, path)
+    th = _hours(run, g.t)
+    row = np.where(g.table_row >= 0, g.table_row + 1.0, np.nan)
+    ax_row.step(th, row, where="post", color="C0", lw=1.2, label="row (1-based)")
+    ax_row.fill_between(th, 0, np.nanmax(row) + 1 if np.isfinite(row).any() else 1,
+                        where=g.burn_locked, step="post", color="C1", alpha=0.15,
+                        label="burn time locked")
+    colors = {"primary": "C2", "alternative": "C4", "backup": "C3", "contingency": "r"}
+    for e in command_table_events(run):
+        ax_row.plot(_hours(run, e["event_time_s"]), e["row"], "v", ms=7,
+                    color=colors.get(e["source"], "k"))
+    for src, c in colors.items():
+        ax_row.plot([], [], "v", color=c, label=f"{src} burn")
+    ax_row.set(ylabel="command-table row")
+    ax_row.grid(alpha=0.3)
+    _legend(ax_row, loc="upper left")
+    ok = np.isfinite(g.event_surface_value)
+    ax_s.plot(th[ok], g.event_surface_value[ok], ".", ms=2, color="C0",
+              label="primary event S at the estimate (surface: m; time event: t − τ in s)")
+    ax_s.axhline(0.0, color="k", lw=0.8)
+    ax_s.set(xlabel="time since start [h]", ylabel="event function S", yscale="symlog")
+    ax_s.grid(alpha=0.3)
+    _legend(ax_s, loc="lower left")
+    return _save(fig, path)
+
+
 PLOTS = {
     "trajectory.png": plot_trajectory,
     "estimation_error.png": plot_estimation_error,
     "altitude.png": plot_altitude,
     "delta_v.png": plot_delta_v,
     "jacobi.png": plot_jacobi,
+    "command_table.png": plot_command_table,
 }
 
 
@@ -348,6 +386,8 @@ def make_plots(run, out_dir, scenario_info: dict | None = None) -> list[Path]:
     skip = {"altitude.png", "jacobi.png"} if info.get("body_frame") == "hill" else set()
     if info.get("guidance_mode") == "coast":
         skip.add("delta_v.png")
+    if info.get("guidance_mode") != "command_table":
+        skip.add("command_table.png")
     paths = [fn(run, out / name, info) for name, fn in PLOTS.items() if name not in skip]
     if run.touchdown is not None:
         paths.append(plot_descent(run, out / "descent.png", info))

@@ -14,6 +14,7 @@ scenario_info keys used (all optional unless stated):
   escape_radius_m               |r| beyond which the run counts as an escape
   score_after_s                 convergence window excluded from the error scores [s] (3600)
   wall_time_s                   wall-clock duration of the run [s]
+  command_table_rows            number of rows of a command_table run's table (completion)
 """
 from __future__ import annotations
 
@@ -379,6 +380,49 @@ def _translation(run, info) -> dict | None:
     return {"legs": legs}
 
 
+def command_table_events(run) -> list[dict]:
+    """The command-table burns of a command_table run, from the guidance status (the frame
+    in which each burn was designed, at τ − 2δt): row (1-based, as the thesis numbers
+    them), repetition, event source, τ [s], and the commanded ΔV [m/s] of the thrust pieces
+    from τ up to the next event (a burn split at a frame boundary is one burn)."""
+    g, th = run.guidance, run.thrust
+    if not len(g) or not g.burn_designed.any():
+        return []
+    k = np.flatnonzero(g.burn_designed)
+    taus = g.predicted_event_s[k]
+    dv_piece = np.linalg.norm(th.burn_acc, axis=1) * th.burn_duration if len(th.burn_start) else []
+    events = []
+    for i, j in enumerate(k):
+        hi = taus[i + 1] if i + 1 < len(k) else np.inf
+        sel = (th.burn_start >= taus[i] - 1e-6) & (th.burn_start < hi - 1e-6) \
+            if len(th.burn_start) else np.zeros(0, bool)
+        events.append({"row": int(g.table_row[j]) + 1, "repetition": int(g.table_repetition[j]),
+                       "source": str(g.event_source[j]), "event_time_s": float(taus[i]),
+                       "designed_at_s": float(g.t[j]),
+                       "delta_v_commanded_m_s": float(np.sum(np.asarray(dv_piece)[sel]))})
+    return events
+
+
+def _command_table(run, info) -> dict:
+    """command_table runs: burns per row, event sources, ΔV per row, table completed."""
+    g = run.guidance
+    events = command_table_events(run)
+    rows = info.get("command_table_rows")
+    per_row: dict = {}
+    for e in events:
+        r = per_row.setdefault(str(e["row"]), {"burns": 0, "delta_v_commanded_m_s": 0.0})
+        r["burns"] += 1
+        r["delta_v_commanded_m_s"] += e["delta_v_commanded_m_s"]
+    completed = bool(len(g) and g.table_completed[-1])
+    return {"table": info.get("command_table"), "rows": rows, "completed": completed,
+            "rows_reached": max((e["row"] for e in events), default=0),
+            "burns": len(events), "burns_per_row": per_row,
+            "sources": dict(Counter(e["source"] for e in events)),
+            "contingency_burns": sum(e["source"] == "contingency" for e in events),
+            "delta_v_commanded_m_s": float(sum(e["delta_v_commanded_m_s"] for e in events)),
+            "events": events}
+
+
 def _recording(run) -> dict:
     """Bag completeness: nodes' final published counts (Ack) against recorded counts."""
     missing = {}
@@ -423,6 +467,8 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
     translation = _translation(run, info)
     if translation is not None:
         sections["translation"] = translation
+    if info.get("guidance_mode") == "command_table":
+        sections["command_table"] = _command_table(run, info)
     tm, dv, est, ev = (sections[k] for k in ("timing", "delta_v", "estimation", "events"))
     headline = {  # flat copies of the key figures, for tables and the CLI
         "sim_duration_s": tm["sim_duration_s"], "wall_time_s": tm["wall_time_s"],
@@ -435,6 +481,9 @@ def summarize(run, scenario_info: dict | None = None) -> dict:
         "fraction_inside_3sigma": est.get("fraction_inside_3sigma"),
         "jacobi_drift_m2_s2": sections["jacobi"].get("drift_final_m2_s2"),
         "fraction_time_inside_deadband": sections["hover"].get("fraction_time_inside_deadband"),
+        **({"command_table_completed": sections["command_table"]["completed"],
+            "command_table_burns": sections["command_table"]["burns"]}
+           if "command_table" in sections else {}),
     }
     out = {"schema_version": SCHEMA_VERSION, "scenario": info.get("name", info.get("scenario")),
            "spacecraft": run.spacecraft, "bag": str(run.path), **headline, **sections}
