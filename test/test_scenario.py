@@ -127,3 +127,66 @@ def test_gnc_validate_accepts_every_shipped_scenario(name, capsys):
     assert ": valid (" in out
     mode = yaml.safe_load((SCENARIOS / name).read_text())["nodes"]["guidance"].get("mode", "gdts_hover")
     assert mode in out
+
+
+def _command_table_scenario(tmp_path, rows) -> dict:
+    """bennu_close_hover_toi.yaml on an ellipsoid (no shape file), its table in tmp_path."""
+    data = yaml.safe_load((SCENARIOS / "bennu_close_hover_toi.yaml").read_text())
+    data["body"].update(model="ellipsoid", semi_axes_m=[252.0, 246.0, 228.0], shape_file="")
+    (tmp_path / "tables").mkdir(exist_ok=True)
+    (tmp_path / "tables" / "t.yaml").write_text(yaml.safe_dump({"rows": rows}))
+    data["nodes"]["guidance"]["command_table"] = "tables/t.yaml"
+    return data
+
+
+HOVER_ROW = {"event": {"type": "coordinate", "axis": "x", "value_m": -10000.0},
+             "maneuver": {"type": "hover", "point_m": [-10000.0, 0.0, 0.0], "duration_s": 86400.0}}
+
+
+def test_command_table_resolved_beside_the_scenario_and_wired(tmp_path):
+    """The table path is relative to the scenario file (like body.shape_file); guidance gets it
+    absolute with lock window Δt_image + 2δt = 7200 + 3600 s (§6.1.2), and the camera takes
+    guidance's image requests."""
+    path = _write(tmp_path, _command_table_scenario(tmp_path, [HOVER_ROW]))
+    scenario, base = load_scenario(path)
+    ex = expand(scenario, base)
+    g = ex.node_params["guidance"]
+    assert g["command_table"] == str((tmp_path / "tables" / "t.yaml").resolve())
+    assert g["lock_window_s"] == 10800.0 and g["delta_t_s"] == 1800.0
+    assert ex.node_params["centroid_camera"]["image_requests"] is True
+    assert ex.info["command_table_rows"] == 1
+
+
+def test_invalid_command_table_rejected_with_its_paths(tmp_path):
+    """Every problem of the table, with its path inside the table, under the scenario key."""
+    bad = [dict(HOVER_ROW, repetitions=0),
+           {"event": {"type": "plane", "normal": [0, 0, 0], "point_m": [0, 0, 0]},
+            "maneuver": {"type": "toi"}},
+           {"event": {"type": "time", "after_previous_burn_s": 10.0},
+            "maneuver": {"type": "policy", "policy": "rl"}}]
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(_write(tmp_path, _command_table_scenario(tmp_path, bad)))
+    text = str(exc.value)
+    assert "nodes.guidance.command_table: t.yaml: rows.0.repetitions: Input should be greater" in text
+    assert "nodes.guidance.command_table: t.yaml: rows.1.event.plane.normal: Value error" in text
+    assert len(exc.value.problems) == 2        # pydantic stops before the cross-row checks
+    with pytest.raises(ScenarioError, match=r"rows.2.maneuver: policy rows need a decision policy"):
+        load_scenario(_write(tmp_path, _command_table_scenario(tmp_path, [HOVER_ROW, bad[0] | {
+            "repetitions": 1}, bad[2]])))
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["nodes"]["guidance"].update(command_table="missing.yaml"),
+     "nodes.guidance.command_table: file not found"),
+    (lambda d: d["nodes"].pop("centroid_camera") and d["nodes"]["nav_filter"].update(
+        sensors=["dv_meter"]), "nodes.centroid_camera: mode 'command_table' requests its images"),
+    (lambda d: d["nodes"]["guidance"].update(mode="tpbvp_hover"),
+     "nodes.guidance.command_table: only for mode 'command_table'"),
+    (lambda d: d["nodes"]["guidance"].update(lock_window_s=3600.0),
+     "nodes.guidance.lock_window_s: 3600.0 s must exceed 2 delta_t_s"),
+])
+def test_command_table_scenario_rules(tmp_path, edit, message):
+    data = _command_table_scenario(tmp_path, [HOVER_ROW])
+    edit(data)
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(_write(tmp_path, data))

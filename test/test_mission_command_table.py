@@ -1,0 +1,123 @@
+"""Mission: event-driven command-table guidance through the node graph (Takahashi 2022 §6.1-§6.2).
+
+scenarios/bennu_close_hover_toi.yaml (check E2's start, prior, camera and body; notes
+``takahashi_2022_autonomous_exploration.md`` §4.2, §5.5 E2, §6) flown for 5.5 days over DDS
+with a short table in the form of Tab. 6.5 rows 1-3 (test/data/command_tables/
+bennu_short_hover.yaml): two 1-day hovers at x = −10 km fired on the − → + crossing of x =
+−10 km, a time-triggered 1-day transfer to x = −9.5 km one day later, one hover there. Guidance
+predicts each event after every image, locks τ when τ − t < Δt + 2δt = 3 h, requests images at
+τ − 2δt, τ − δt, τ + δt (δt = 30 min) and designs the TPBVP burn at τ − 2δt (§6.1.2). ≈40 s wall.
+The full 160-day E2 table is not in CI (run ``gnc run scenarios/bennu_close_hover_toi.yaml``).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import assert_offline_replay_matches, fly_scenario, shape_path
+
+pytestmark = [pytest.mark.ros, pytest.mark.mission]
+
+TABLE = Path(__file__).parent / "data" / "command_tables" / "bennu_short_hover.yaml"
+DAY = 86400.0
+DT = 1800.0                     # δt
+FRAME = 1800.0                  # the scenario's frame length
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    shape_path("bennu_1474.obj")             # skip cleanly without the shared shape model
+    return fly_scenario("bennu_close_hover_toi", tmp_path_factory,
+                        [f"guidance.command_table={TABLE}", "duration_s=475200"],
+                        wall_timeout_s=300)
+
+
+def _events(run):
+    from gnc_nodes.analysis.summary import command_table_events
+    return command_table_events(run)
+
+
+def test_the_table_completes_with_event_fired_burns_and_a_row_advance(flown):
+    """Four burns: rows 1, 1, 2, 3 (1-based), all primary events; the table completed (the
+    status's last frames say so, row −1) and the summary's command-table section agrees."""
+    _, summary, run = flown
+    assert summary["run_ok"], summary["failures"]
+    assert not summary["impact"] and not summary["escape"]
+    ev = _events(run)
+    assert [(e["row"], e["repetition"]) for e in ev] == [(1, 1), (1, 2), (2, 1), (3, 1)]
+    assert all(e["source"] == "primary" for e in ev)
+    g = run.guidance
+    assert g.table_completed[-1] and g.table_row[-1] == -1 and g.table_burns[-1] == 4
+    ct = summary["command_table"]
+    assert ct["completed"] and ct["burns"] == 4 and summary["command_table_completed"]
+    assert {k: v["burns"] for k, v in ct["burns_per_row"].items()} == {"1": 2, "2": 1, "3": 1}
+    # every commanded burn is a table burn: ΔV from the thrust commands = sum over the events (1e-12)
+    th = run.thrust
+    assert ct["delta_v_commanded_m_s"] == pytest.approx(
+        float(np.sum(np.linalg.norm(th.burn_acc, axis=1) * th.burn_duration)), rel=1e-12)
+
+
+def test_burns_locked_designed_and_flown_on_the_thesis_timing(flown):
+    """§6.1.2: each burn designed at the first frame start ≥ τ − 2δt (so within one 30-min
+    frame after it) and flown from τ as a 60-s finite burn (pieces split at frame boundaries
+    sum to 60 s); the time-triggered row 2 fires exactly 1 day after the previous burn (1 µs).
+    Surface events are found on the estimate: the truth x at τ is within 100 m of the event
+    plane (measured 9, 6 and 36 m: the UKF's ≈30-m position error, x the worst axis)."""
+    _, _, run = flown
+    ev = _events(run)
+    th = run.thrust
+    for e in ev:
+        tau = e["event_time_s"]
+        assert tau - 2 * DT <= e["designed_at_s"] < tau - 2 * DT + FRAME
+        pieces = (th.burn_start >= tau - 1e-6) & (th.burn_start < tau + 60.0)
+        assert th.burn_start[pieces][0] == pytest.approx(tau, abs=1e-6)
+        assert th.burn_duration[pieces].sum() == pytest.approx(60.0, abs=1e-6)
+    assert ev[2]["event_time_s"] - ev[1]["event_time_s"] == pytest.approx(DAY, abs=1e-6)
+    tr = run.truth
+    for e, plane in zip((ev[0], ev[1], ev[3]), (-10000.0, -10000.0, -9500.0)):
+        assert abs(np.interp(e["event_time_s"], tr.t, tr.r[:, 0]) - plane) < 100.0
+
+
+def test_requested_images_are_taken(flown):
+    """Notes §6: 'guidance must be able to request images'. Three requests per burn (τ − 2δt,
+    τ − δt, τ + δt, δt = 30 min, to 1 ms of the locked τ), each an image in the bag at exactly
+    that time (ns), besides the 2-h grid: 1 + 12/day × 5.5 days = 67 grid images + 12."""
+    from gnc_nodes.analysis.bag_reader import decode_run
+    run_dir, summary, run = flown
+    d = decode_run(run_dir, keys=["image_request", "centroid_camera"])
+    req = [(t, lab) for m in d.get("image_request") for t, lab in zip(m.times_s, m.labels)]
+    taus = [e["event_time_s"] for e in _events(run)]
+    expected = [(tau + k * DT, lab) for tau in taus
+                for k, lab in ((-2, "tau-2dt"), (-1, "tau-dt"), (1, "tau+dt"))]
+    assert [lab for _, lab in req] == [lab for _, lab in expected]
+    np.testing.assert_allclose([t for t, _ in req], [t for t, _ in expected], atol=1e-3)
+    shots = np.array([s.time_s for m in d.get("centroid_camera") for s in m.samples])
+    for t, _ in req:
+        assert np.min(np.abs(shots - round(t, 9))) < 1e-9, t
+    assert len(shots) == 67 + len(req)
+    assert summary["measurements"]["per_sensor"]["centroid"]["accepted"] == len(shots)
+
+
+def test_status_timeline_in_the_bag(flown):
+    """The MCAP holds the command-table timeline (notes §6): per frame the row, repetition,
+    event source, predicted τ and the primary event value S at the estimate; S of a surface
+    row is negative before its − → + event (x + 10 km at the first-row locks). τ is unknown
+    (NaN) only between a burn's design and the first frame after its end: the next event is
+    predicted from a post-burn estimate only."""
+    _, _, run = flown
+    g = run.guidance
+    assert len(g) == len(run.thrust) and set(g.mode) == {"command_table"}
+    locked = g.burn_locked & ~g.burn_designed & (g.table_row == 0)
+    assert locked.any() and (g.event_surface_value[locked] < 0).all()
+    assert set(g.event_source[g.burn_locked]) == {"primary"}
+    unknown = g.t[(g.table_row >= 0) & ~np.isfinite(g.predicted_event_s)]
+    after_design = [any(e["designed_at_s"] < t <= e["event_time_s"] + 60.0 + FRAME
+                        for e in _events(run)) for t in unknown]
+    assert len(unknown) and all(after_design)
+
+
+def test_offline_replay_reproduces_the_recorded_estimates(flown):
+    """gnc tune's path over the bag gives the node's estimates bit for bit."""
+    assert_offline_replay_matches(flown[0])
