@@ -107,6 +107,9 @@ class CentroidCameraParams(_Strict):
     fov_deg: Annotated[float, Field(gt=0, lt=180)] = 60.0   # 6 (narrow) or 60 (wide)
     pixels: Annotated[int, Field(ge=1)] = 1000
     r_ref_m: NonNegative = 1000.0            # shape-model reference distance of Eq. 5.5
+    # > 0: a second, narrow camera (6 deg) and the Hayabusa2-style switch: per frame the finer
+    # camera the body fits in (narrow beyond 19.08 R for 6 deg, notes §2.1 / check A10)
+    narrow_fov_deg: Annotated[float, Field(ge=0, lt=180)] = 0.0
 
 
 class DvMeterParams(_Strict):
@@ -311,6 +314,10 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         problems.append("nodes.feature_camera: needs body.frame 'hill'")
     if s.nodes.centroid_camera is not None and not hill:
         problems.append("nodes.centroid_camera: needs body.frame 'hill'")
+    cam = s.nodes.centroid_camera
+    if cam is not None and cam.narrow_fov_deg >= cam.fov_deg:
+        problems.append(f"nodes.centroid_camera.narrow_fov_deg: {cam.narrow_fov_deg} must be "
+                        f"below fov_deg ({cam.fov_deg}), or 0 for a single camera")
     nf = s.nodes.nav_filter
     if nf is not None:
         for sensor in nf.sensors:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import NodeUnderTest, straight_line_segment
-from gnc_msgs.msg import CentroidObservationArray, Tick, TrajectorySegment
+from gnc_msgs.msg import CentroidObservationArray, ImageRequest, Tick, TrajectorySegment
 from gnc_nodes import graph
 from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel, angular_sigma_rad
 from gnc_nodes.nodes.lockstep import node_seed
@@ -86,3 +86,36 @@ def test_centroid_camera_refuses_a_body_fixed_body(tmp_path):
         assert cam.exit_code(timeout_s=60) == 1
         log = cam.log()
     assert "body.frame must be 'hill'" in log
+
+
+def test_requested_images_and_the_narrow_wide_switch(tmp_path):
+    """Guidance's image requests (Takahashi 2022 §6.1.2; notes §6) are lockstep inputs from
+    frame 1: a request for t = 700 s sent with frame 1 adds an image between the 600/1200-s
+    grid images. With narrow_fov_deg = 6 and fov_deg = 60 the camera switches per frame at the
+    6° fill limit 19.08 R = 4.69 km (notes §2.1, check A10): 10 and 8 km → 6°; 4 km → 60°,
+    where the body fits (1.73 R = 426 m), so the 1800-s image is valid (σ_θ of IFOV 60°/1000)."""
+    params = {**BODY, **CAMERA, "fov_deg": 60.0, "narrow_fov_deg": 6.0, "image_requests": True}
+    with _camera(tmp_path, params) as cam:
+        got = cam.subscribe(CentroidObservationArray, "/sc1/centroid_camera/observations")
+        pub_tick = cam.publisher(Tick, graph.TICK_TOPIC)
+        pub_seg = cam.publisher(TrajectorySegment, "/sc1/truth/segment")
+        pub_req = cam.publisher(ImageRequest, "/sc1/guidance/image_request")
+        cam.wait_ready(pub_tick, pub_seg, pub_req)
+        frames = [(0, 0.0, 0.0), (1, 0.0, 1500.0), (2, 1500.0, 1800.0)]
+        requests = {1: [700.0], 2: []}
+        for k, t0, t1 in frames:
+            if k in requests:
+                pub_req.publish(ImageRequest(frame=k, times_s=requests[k],
+                                             labels=["tau-2dt"] * len(requests[k])))
+            pub_seg.publish(straight_line_segment(k, t0, t1, R0, V0))
+            pub_tick.publish(Tick(frame=k, t_start_s=t0, t_end_s=t1, final=k == len(frames) - 1))
+        cam.spin_until(lambda: len(got) == 3 and len(cam.acks) == 3)
+        assert cam.exit_code() == 0, cam.log()
+    batches = sorted(got, key=lambda b: b.frame)
+    assert [[s.time_s for s in b.samples] for b in batches] == [[0.0], [600.0, 700.0, 1200.0],
+                                                                  [1800.0]]
+    assert [round(math.degrees(b.fov_rad), 9) for b in batches] == [6.0, 6.0, 60.0]
+    last = batches[2].samples[0]
+    assert last.valid and last.sigma_theta == pytest.approx(
+        float(angular_sigma_rad(np.linalg.norm(R0 + V0 * 1800.0), math.radians(60.0) / 1000)),
+        rel=1e-12)

@@ -5,7 +5,9 @@ Every ``image_interval_s`` (t = n × interval, including the epoch in the initia
 CentroidObservationArray: Y1 = −r̂ and Y2 = R/r with σ_θ = IFOV √(1 + (r_ref/r)²)
 (Eq. 5.5), IFOV = ``fov_deg`` / ``pixels``; an image in which the body overfills the field of
 view (Eq. 5.6) is published with ``valid = false``. R is the body's volume-equivalent mean
-radius (``SmallBody.mean_radius_m``). With ``image_requests`` it also takes the images guidance asks for on
+radius (``SmallBody.mean_radius_m``). With ``narrow_fov_deg`` > 0 it carries two cameras
+(narrow_fov_deg and fov_deg, e.g. 6° and 60°) and uses, per frame, the finer one the body
+fits in (:func:`gnc_nodes.models.centroid_camera.choose_camera`). With ``image_requests`` it also takes the images guidance asks for on
 ``guidance/image_request`` (Takahashi 2022 §6.1.2: τ − 2δt, τ − δt, τ + δt around each
 burn), each in the frame whose interval (t_start, t_end] holds its time; the request of frame
 k+1 is sent with guidance's command in frame k, so it is a lockstep input (deterministic).
@@ -21,7 +23,7 @@ import numpy as np
 
 from gnc_msgs.msg import (CentroidObservation, CentroidObservationArray, ImageRequest,
                           TrajectorySegment)
-from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel
+from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel, choose_camera
 from gnc_nodes.nodes.feature_camera import _positions
 from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body
@@ -39,16 +41,22 @@ class CentroidCamera(LockstepNode):
         self.declare_parameter("pixels", 1000)
         self.declare_parameter("r_ref_m", 1000.0)
         self.declare_parameter("image_requests", False)   # take guidance's requested images
+        self.declare_parameter("narrow_fov_deg", 0.0)     # > 0: 6°/60° switch (narrow, fov_deg)
         self.interval_s = float(self.get_parameter("image_interval_s").value)
         fov_deg = float(self.get_parameter("fov_deg").value)
         pixels = int(self.get_parameter("pixels").value)
         r_ref = float(self.get_parameter("r_ref_m").value)
-        if not (self.interval_s > 0 and 0 < fov_deg < 180 and pixels >= 1 and r_ref >= 0):
+        narrow_deg = float(self.get_parameter("narrow_fov_deg").value)
+        if not (self.interval_s > 0 and 0 < fov_deg < 180 and pixels >= 1 and r_ref >= 0
+                and (narrow_deg == 0 or 0 < narrow_deg < fov_deg)):
             raise ValueError("centroid_camera: image_interval_s > 0, 0 < fov_deg < 180, "
-                             "pixels >= 1 and r_ref_m >= 0 are required")
-        self.model = CentroidCameraModel(Camera(math.radians(fov_deg), pixels), r_ref,
-                                         position_index=0, radius_index=None, state_dim=6,
-                                         radius_m=body.mean_radius_m)
+                             "pixels >= 1, r_ref_m >= 0 and narrow_fov_deg 0 (no switch) or "
+                             "in (0, fov_deg) are required")
+        self.models = [CentroidCameraModel(Camera(math.radians(f), pixels), r_ref,
+                                           position_index=0, radius_index=None, state_dim=6,
+                                           radius_m=body.mean_radius_m)
+                       for f in ((narrow_deg, fov_deg) if narrow_deg else (fov_deg,))]
+        self.model = self.models[-1]
         self.pub = self.counted_publisher(CentroidObservationArray,
                                           "centroid_camera/observations")
         self.add_input("segment", TrajectorySegment, f"/{self.spacecraft}/truth/segment")
@@ -66,17 +74,25 @@ class CentroidCamera(LockstepNode):
         out.header.frame_id = self.frame_id
         out.frame = tick.frame
         out.sensor = "centroid_camera"
-        out.fov_rad = float(self.model.camera.fov_rad)
         rate = 1.0 / self.interval_s
         times = np.round(sample_times(tick.t_start_s, tick.t_end_s, rate) * 1e9) / 1e9
         n0 = tick.t_start_s * rate
         if tick.frame == 0 and abs(n0 - round(n0)) < 1e-9:
             times = np.array([tick.t_start_s])     # the epoch: as feature_camera
         times = np.union1d(times, self._requested_in(tick, inputs.get("requests")))
-        if times.size:
-            r = _positions(inputs["segment"], times)
-            out.samples = [self._sample(t, rk) for t, rk in zip(times.tolist(), r)]
+        r = _positions(inputs["segment"], times) if times.size else np.empty((0, 3))
+        if times.size and len(self.models) > 1:
+            self.model = self._camera_for(float(np.linalg.norm(r[0])))
+        out.fov_rad = float(self.model.camera.fov_rad)
+        out.samples = [self._sample(t, rk) for t, rk in zip(times.tolist(), r)]
         self.pub.publish(out)
+
+    def _camera_for(self, range_m: float) -> CentroidCameraModel:
+        """6°/60° switch (§5.1, Hayabusa2 style; notes §2.1): the finest-IFOV camera the body
+        fits in at the frame's first image (narrow beyond 19.08 R for 6°), kept for the frame;
+        the wide one if neither fits (its images are then flagged invalid)."""
+        cam = choose_camera(range_m, self.model.radius_m, [m.camera for m in self.models])
+        return next((m for m in self.models if m.camera is cam), self.models[-1])
 
     def _requested_in(self, tick, request) -> np.ndarray:
         """Requested times in (t_start, t_end] of this frame (ns-rounded as the grid); times
