@@ -163,6 +163,9 @@ class GuidanceParams(_Strict):
     event_horizon_s: Positive = 4 * 86400.0  # how far the prediction seeks a surface crossing
     event_step_s: Positive = 3600.0          # sign-change sampling step of the prediction
     toi_semi_major_axis_m: Positive = 1500.0  # TOI rows: geometric SMA a of Algorithm 2
+    # command_table: the onboard model of predictions and TPBVPs: the body's Hill dynamics, or
+    # point mass + solar tide + SRP (Takahashi 2022 §6.2.1 guidance model)
+    guidance_model: Literal["body", "point_mass"] = "body"
 
 
 class RecorderParams(_Strict):

@@ -10,8 +10,9 @@
 # (Algorithm 2) from the estimated C_SRP and mu when nav_filter estimates them, else nominal.
 # Start, prior, truth, sensors and filter as bennu_hover.yaml (E2 start, Tab. 6.4 prior, 60 deg
 # camera every 2 h, dv_meter, UKF on position and velocity); the same simpler fidelity split:
-# truth, filter and guidance fly the same 4x4 SH body model (thesis: truth 5x5 + box-wing SRP,
-# guidance circular Hill point mass). Thesis result: every run completes the table, mean total
+# truth and filter fly the same 4x4 SH body model (thesis: truth 5x5 + box-wing SRP, filter
+# point mass); guidance predicts and designs on point mass + solar tide + SRP (thesis: circular
+# Hill point mass; the SH model makes the -5 -> -2 km TPBVP fall back to a ~1-min continuation). Thesis result: every run completes the table, mean total
 # delta-v 2.759 m/s (Fig. 6.15). Not in CI (a few minutes of wall time): gnc run this file.
 name: bennu_close_hover_toi
 description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF
@@ -40,6 +41,7 @@ nodes:
     thrust.magnitude_sigma: 0.02
     thrust.pointing_sigma_rad: 0.001
     escape_radius_m: 50000.0
+    ack_timeout_s: 300.0       # a TPBVP continuation may take tens of seconds of wall time
   centroid_camera:
     image_interval_s: 7200.0   # 2 h (§6.1.2)
     fov_deg: 60.0
@@ -63,4 +65,5 @@ nodes:
     delta_t_s: 1800.0          # dt (§6.1.2): lock window 2 h + 2 dt from the camera's interval
     event_horizon_s: 345600.0  # 4 days of prediction (2-day transfers)
     toi_semi_major_axis_m: 1500.0
+    guidance_model: point_mass # §6.2.1: guidance on point mass + tide + SRP (truth: 4x4 SH)
   recorder: {}

@@ -64,7 +64,7 @@ def test_burns_locked_designed_and_flown_on_the_thesis_timing(flown):
     frame after it) and flown from τ as a 60-s finite burn (pieces split at frame boundaries
     sum to 60 s); the time-triggered row 2 fires exactly 1 day after the previous burn (1 µs).
     Surface events are found on the estimate: the truth x at τ is within 100 m of the event
-    plane (measured 9, 6 and 36 m: the UKF's ≈30-m position error, x the worst axis)."""
+    plane (measured 9, 6 and 37 m: the UKF's ≈30-m position error, x the worst axis)."""
     _, _, run = flown
     ev = _events(run)
     th = run.thrust

@@ -14,7 +14,9 @@ event-driven command table (Takahashi 2022 §6.1-§6.2, file ``command_table``) 
 :class:`gnc_nodes.flight.command_table.CommandTableGuidance` (event prediction, lock at
 τ − 2δt, TPBVP design, contingency), requesting images at τ − 2δt, τ − δt, τ + δt on
 ``guidance/image_request``; terminator-orbit rows are designed on board from the estimate's
-``c_srp`` and ``mu`` states when it has them, else from the body's nominal values.
+``c_srp`` and ``mu`` states when it has them, else from the body's nominal values; the
+onboard model (``guidance_model``) is the body's Hill dynamics or, as the thesis's §6.2.1
+split, point mass + solar tide + SRP.
 After the estimate of frame k it publishes the thrust command (and the image request) for
 frame k+1. See docs/nodes.md.
 """
@@ -32,6 +34,7 @@ from gnc_nodes.flight.hover_guidance import HoverGuidance, iatns_descent_setup
 from gnc_nodes.flight.tpbvp_hover import TransferHoverGuidance
 from gnc_nodes.flight.terminator_orbit import design_insertion_at
 from gnc_nodes.flight.translation import WaypointGuidance
+from gnc_nodes.models.hill import hill_dynamics_for_body
 from gnc_nodes.models.thrust import ThrustSchedule
 from gnc_nodes.nodes.lockstep import LockstepNode, run_node, stamp_from_seconds
 from gnc_nodes.nodes.params import declare_body, declare_vector
@@ -79,6 +82,7 @@ class Guidance(LockstepNode):
         self.declare_parameter("event_horizon_s", 4 * 86400.0)  # surface search horizon
         self.declare_parameter("event_step_s", 3600.0)         # sign-change sampling grid
         self.declare_parameter("toi_semi_major_axis_m", 1500.0)
+        self.declare_parameter("guidance_model", "body")       # command_table: body | point_mass
         r0 = declare_vector(self, "hover_point_m", [0.0, 0.0, 500.0])
         self.mode = self.get_parameter("mode").value
         if self.mode not in MODES:
@@ -90,7 +94,6 @@ class Guidance(LockstepNode):
         k_thrust = self.get_parameter("thrust_to_gravity_ratio").value
         t0 = self.get_parameter("start_time_s").value
         self.law = self.waypoints = self.transfers = self.table = None
-        self.body = body
         self.nav_parameters: dict = {}    # latest estimated c_srp / mu (command_table TOI)
         if self.mode not in FRAME_MODES[body.frame]:
             raise ValueError(f"guidance mode {self.mode!r} does not fly in the {body.frame!r} "
@@ -134,6 +137,15 @@ class Guidance(LockstepNode):
         delta_t = self.get_parameter("delta_t_s").value
         a_toi = self.get_parameter("toi_semi_major_axis_m").value
         orbit = body.hill_dynamics.orbit
+        model = self.get_parameter("guidance_model").value
+        if model == "point_mass":     # §6.2.1 split: point mass μ + solar tide + SRP
+            r = body.mean_radius_m    # a sphere: C20 = C22 = 0
+            dynamics = hill_dynamics_for_body(self.get_parameter("body.orbit").value, body.gm,
+                                              (r, r, r), body.spin_rate, body.srp_accel_1au_m_s2)
+        elif model == "body":
+            dynamics = body.hill_dynamics
+        else:
+            raise ValueError(f"guidance_model must be 'body' or 'point_mass', got {model!r}")
 
         def toi_designer(t_s, _x):
             """Algorithm 2 from the estimated μ and C_SRP (else the nominal values)."""
@@ -144,7 +156,7 @@ class Guidance(LockstepNode):
             return design.position_m, design.velocity_m_s
 
         executor = CommandTableExecutor(
-            table, body.hill_dynamics, last_burn_time_s=t0,
+            table, dynamics, last_burn_time_s=t0,
             horizon_s=self.get_parameter("event_horizon_s").value,
             sample_step_s=self.get_parameter("event_step_s").value,
             contingency_delay_s=2.5 * delta_t, toi_designer=toi_designer)

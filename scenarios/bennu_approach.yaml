@@ -1,0 +1,61 @@
+# Approach to 101955 Bennu and home-position hovering by command table (Takahashi 2022 §6.2.2,
+# check E1; notes takahashi_2022_autonomous_exploration.md §5.5 E1, §6): start r0 = [-500, -1000,
+# 0] km, v0 = [0, 2, 0] m/s in the Hill frame; the E1 table (scenarios/command_tables/
+# bennu_e1_approach.yaml): five time-triggered burns every 5 days, each a 5-day transfer to the
+# x-axis point of Eq. 6.6 towards x_goal = -10 km, then 2-day hovers fired at each -> +x crossing
+# of x = -10 km until day 50 (contingency burns recover a missed crossing). Narrow 6 deg camera
+# (N_p = 1000, every 2 h, plus the images guidance requests around each burn); prior (Tab. 6.3):
+# sigma_r = 10 km, sigma_v = 10 cm/s. Body, truth, filter split and execution errors as
+# bennu_hover.yaml (same 4x4 SH model for truth, filter and guidance; no C_SRP / mu estimation:
+# the 6-state UKF). Expected in the thesis: every run reaches the home position.
+name: bennu_approach
+description: Bennu E1, approach from 1100 km by Eq. 6.6 burns, then event-driven home hovering, 6 deg camera, UKF
+seed: 1
+duration_s: 4320000.0          # 50 days
+frame_length_s: 1800.0
+spacecraft: sc1
+frame_id: bennu_hill
+body:
+  name: bennu
+  model: polyhedron
+  shape_file: ../../shared/data/shapes/bennu_1474.obj
+  density_kg_m3: 1249.4
+  gm_m3_s2: 5.2                # Tab. 6.1
+  harmonic_degree: 4
+  spin_period_s: 15444.0
+  frame: hill
+  orbit: bennu
+  srp_accel_1au_m_s2: 1.01333e-7
+initial_state:                 # E1 start: r0 = [-500, -1000, 0] km = home + offset
+  offset_m: [-490000.0, -1000000.0, 0.0]
+  velocity_m_s: [0.0, 2.0, 0.0]
+score_after_s: 432000.0        # after the first burn (day 5)
+nodes:
+  truth_sim:
+    thrust.magnitude_sigma: 0.02
+    thrust.pointing_sigma_rad: 0.001
+    escape_radius_m: 2.0e6
+    ack_timeout_s: 300.0
+  centroid_camera:
+    image_interval_s: 7200.0   # 2 h (§6.1.2)
+    fov_deg: 6.0               # the narrow camera (Tab. 6.3); fits down to 19.08 R = 4.69 km
+    pixels: 1000
+    r_ref_m: 1000.0
+  dv_meter:
+    sigma_dv_m_s: 1.0e-4
+    sigma_tau_s: 60.0
+  nav_filter:
+    filter_type: ukf
+    sensors: [centroid_camera, dv_meter]
+    accel_noise_psd: 1.0e-13
+    gate_sigma: 5.0
+    initial_sigma: [10000.0, 10000.0, 10000.0, 0.1, 0.1, 0.1]   # Tab. 6.3
+  guidance:
+    mode: command_table
+    hover_point_m: [-10000.0, 0.0, 0.0]   # home; the start is this plus initial_state.offset_m
+    command_table: command_tables/bennu_e1_approach.yaml
+    burn_duration_s: 60.0
+    delta_t_s: 1800.0
+    event_horizon_s: 345600.0
+    guidance_model: point_mass # §6.2.1 guidance model
+  recorder: {}
