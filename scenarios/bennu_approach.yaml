@@ -56,6 +56,6 @@ nodes:
     command_table: command_tables/bennu_e1_approach.yaml
     burn_duration_s: 60.0
     delta_t_s: 1800.0
-    event_horizon_s: 345600.0
+    event_horizon_s: 518400.0  # 6 days: beyond the 5-day approach transfers (else a contingency)
     guidance_model: point_mass # §6.2.1 guidance model
   recorder: {}
