@@ -377,6 +377,9 @@ def _command_table_checks(s: Scenario, base_dir: Path, hill: bool) -> list[str]:
         problems.append(f"{key}: {path} is not valid YAML: {exc}")
     except CommandTableError as exc:
         problems += [f"{key}: {path.name}: {p}" for p in exc.problems]
+    if g.burn_duration_s > s.frame_length_s:
+        problems.append(f"nodes.guidance.burn_duration_s: {g.burn_duration_s} s is longer "
+                        f"than a frame ({s.frame_length_s} s)")
     if g.lock_window_s is not None and g.lock_window_s <= 2 * g.delta_t_s:
         problems.append(f"nodes.guidance.lock_window_s: {g.lock_window_s} s must exceed "
                         f"2 delta_t_s ({2 * g.delta_t_s} s): the burn is designed at tau - 2 dt")

@@ -346,7 +346,7 @@ def _frame_guidance(rows, **kw):
     ex = ct.CommandTableExecutor(rows, guidance_dynamics=None, predictor=straight_line,
                                  sample_step_s=600.0, last_burn_time_s=0.0,
                                  toi_designer=lambda t, x: (x[:3], V_TO))
-    return ct.CommandTableGuidance(ex, burn_duration_s=60.0, **kw)
+    return ct.CommandTableGuidance(ex, burn_duration_s=60.0, **{"frame_length_s": 1800.0, **kw})
 
 
 def _fly(planner, x0, frame_s=1800.0, n_frames=80):
@@ -371,8 +371,9 @@ def test_lock_rule_image_requests_and_design_at_tau_minus_2dt():
     −1007.8 m + 0.01 m/s t crosses x = 0 (− → +) at τ = 100780 s (exact; Brent 1 ms + 1-ms
     nudge: tolerance 2 ms). Lock once τ − t < Δt + 2δt = 10800 s: first frame start t > 89980
     s is 90000 s; images requested then at τ − 2δt, τ − δt, τ + δt; the burn designed at the
-    first frame start ≥ τ − 2δt = 97180 s, i.e. 97200 s; flown from τ for 60 s, split at the
-    frame boundary 100800 s into 20 s + 40 s pieces whose ΔV sums to v_TO − v (1e-12)."""
+    first frame start ≥ τ − 2δt = 97180 s, i.e. 97200 s. A 60-s burn from τ would cross the
+    frame boundary 100800 s: it starts at 100739 s instead (1-s margin), in one frame, ΔV = v_TO − v
+    (1e-12); without frame fitting it is split there into 20 s + 40 s pieces."""
     log = _fly(_frame_guidance(TOI_AT_X0), [-1007.8, 0, 0, 0.01, 0, 0])
     tau = 100780.0
     locked = [(t, s) for t, _, _, s in log if s.locked]
@@ -384,13 +385,17 @@ def test_lock_rule_image_requests_and_design_at_tau_minus_2dt():
     assert all(t == 90000.0 for t, _, rs, _ in log if rs)          # requested once, at the lock
     designed = [t for t, _, _, s in log if s.designed]
     assert designed == [97200.0]
-    pieces = [b for _, bs, _, _ in log for b in bs]
-    assert [round(b.duration_s, 2) for b in pieces] == [20.0, 40.0]
-    assert pieces[0].start_s == pytest.approx(tau, abs=2e-3) and pieces[1].start_s == 100800.0
-    dv = sum(b.acc * b.duration_s for b in pieces)
-    np.testing.assert_allclose(dv, V_TO - [0.01, 0, 0], atol=1e-12)
+    burns = [b for _, bs, _, _ in log for b in bs]
+    assert len(burns) == 1 and burns[0].start_s == 100739.0 and burns[0].duration_s == 60.0
+    np.testing.assert_allclose(burns[0].acc * 60.0, V_TO - [0.01, 0, 0], atol=1e-12)
     final = log[-1][3]
     assert final.completed and final.row_index == -1 and final.burns == 1
+    split = [b for _, bs, _, _ in _fly(_frame_guidance(TOI_AT_X0, frame_length_s=None),
+                                       [-1007.8, 0, 0, 0.01, 0, 0]) for b in bs]
+    assert [round(b.duration_s, 2) for b in split] == [20.0, 40.0]
+    assert split[0].start_s == pytest.approx(tau, abs=2e-3) and split[1].start_s == 100800.0
+    np.testing.assert_allclose(sum(b.acc * b.duration_s for b in split), V_TO - [0.01, 0, 0],
+                               atol=1e-12)
 
 
 def test_missed_surface_gives_a_locked_contingency_burn():
@@ -413,19 +418,19 @@ def test_next_event_waits_for_the_burn_and_rows_advance():
     """Two rows on x = 0 and then x = 50 m (TOI rows: ΔV = v_TO − v, analytic): the second
     event is predicted only from an estimate after the first burn's end; after the burn the
     motion is along y at 0.02 m/s, so x = 50 m is never crossed and the second row's burn is
-    the contingency one, 2.5 δt after the first post-burn update (frame start 102600 s; τ =
-    107100 s), designed at the first frame start ≥ τ − 2δt = 103500 s: 104400 s. Horizon 2 days
-    (the first crossing is 1.17 days ahead)."""
+    the contingency one, 2.5 δt after the first post-burn update (the first burn, fitted to its
+    frame, ends at 100799 s: the update at 100800 s; τ = 105300 s), designed at the first frame start
+    ≥ τ − 2δt = 101700 s: 102600 s. Horizon 2 days (the first crossing is 1.17 days ahead)."""
     rows = TOI_AT_X0 + [{"event": {"type": "coordinate", "axis": "x", "value_m": 50.0},
                          "maneuver": {"type": "toi"}}]
     planner = _frame_guidance(rows)
     planner.executor.horizon_s = 2 * DAY
     log = _fly(planner, [-1007.8, 0, 0, 0.01, 0, 0], n_frames=62)
     ev = [(t, s) for t, _, _, s in log if s.designed]
-    assert [t for t, _ in ev] == [97200.0, 104400.0]
+    assert [t for t, _ in ev] == [97200.0, 102600.0]
     assert [s.source for _, s in ev] == ["primary", "contingency"]
-    first_after = next(s for t, _, _, s in log if t >= 102600.0)
-    assert first_after.row_index == 1 and first_after.predicted_event_s == 102600.0 + 4500.0
+    first_after = next(s for t, _, _, s in log if t >= 100800.0)
+    assert first_after.row_index == 1 and first_after.predicted_event_s == 100800.0 + 4500.0
     assert log[-1][3].completed
 
 

@@ -61,20 +61,25 @@ def test_the_table_completes_with_event_fired_burns_and_a_row_advance(flown):
 
 def test_burns_locked_designed_and_flown_on_the_thesis_timing(flown):
     """§6.1.2: each burn designed at the first frame start ≥ τ − 2δt (so within one 30-min
-    frame after it) and flown from τ as a 60-s finite burn (pieces split at frame boundaries
-    sum to 60 s); the time-triggered row 2 fires exactly 1 day after the previous burn (1 µs).
-    Surface events are found on the estimate: the truth x at τ is within 100 m of the event
-    plane (measured 9, 6 and 37 m: the UKF's ≈30-m position error, x the worst axis)."""
-    _, _, run = flown
+    frame after it) and flown as one 60-s finite burn from τ, or up to 61 s earlier so that it
+    ends 1 s before the end of τ's frame: every burn lies in one frame, and the ΔV meter's reading of each is
+    inserted by the filter (4 accepted, none invalid). The time-triggered row 2 fires exactly
+    1 day after the previous burn's start (1 µs). Surface events are found on the estimate: the
+    truth x at τ is within 100 m of the event plane (measured 9, 6 and 37 m: the UKF's ≈30-m
+    position error, x the worst axis)."""
+    _, summary, run = flown
     ev = _events(run)
     th = run.thrust
-    for e in ev:
+    assert len(th.burn_start) == 4 and np.all(th.burn_duration == 60.0)
+    for e, start, frame in zip(ev, th.burn_start, th.burn_frame):
         tau = e["event_time_s"]
         assert tau - 2 * DT <= e["designed_at_s"] < tau - 2 * DT + FRAME
-        pieces = (th.burn_start >= tau - 1e-6) & (th.burn_start < tau + 60.0)
-        assert th.burn_start[pieces][0] == pytest.approx(tau, abs=1e-6)
-        assert th.burn_duration[pieces].sum() == pytest.approx(60.0, abs=1e-6)
-    assert ev[2]["event_time_s"] - ev[1]["event_time_s"] == pytest.approx(DAY, abs=1e-6)
+        assert e["burn_start_s"] == start and tau - 61.0 <= start <= tau
+        t_frame = run.thrust.t_start[run.thrust.frame == frame][0]
+        assert start + 60.0 <= t_frame + FRAME - 1.0 + 1e-6
+    assert ev[2]["event_time_s"] - ev[1]["burn_start_s"] == pytest.approx(DAY, abs=1e-6)
+    dv = summary["measurements"]["per_sensor"]["delta_v"]
+    assert dv["accepted"] == 4 and dv["rejected_invalid"] == 0 and dv["rejected_gate"] == 0
     tr = run.truth
     for e, plane in zip((ev[0], ev[1], ev[3]), (-10000.0, -10000.0, -9500.0)):
         assert abs(np.interp(e["event_time_s"], tr.t, tr.r[:, 0]) - plane) < 100.0
@@ -113,7 +118,7 @@ def test_status_timeline_in_the_bag(flown):
     assert locked.any() and (g.event_surface_value[locked] < 0).all()
     assert set(g.event_source[g.burn_locked]) == {"primary"}
     unknown = g.t[(g.table_row >= 0) & ~np.isfinite(g.predicted_event_s)]
-    after_design = [any(e["designed_at_s"] < t <= e["event_time_s"] + 60.0 + FRAME
+    after_design = [any(e["designed_at_s"] < t <= e["burn_start_s"] + 60.0 + FRAME
                         for e in _events(run)) for t in unknown]
     assert len(unknown) and all(after_design)
 

@@ -383,23 +383,26 @@ def _translation(run, info) -> dict | None:
 def command_table_events(run) -> list[dict]:
     """The command-table burns of a command_table run, from the guidance status (the frame
     in which each burn was designed, at τ − 2δt): row (1-based, as the thesis numbers
-    them), repetition, event source, τ [s], and the commanded ΔV [m/s] of the thrust pieces
-    from τ up to the next event (a burn split at a frame boundary is one burn)."""
+    them), repetition, event source, event time τ [s], design time [s], and the start [s]
+    and commanded ΔV [m/s] of the thrust commanded between this design and the next (one
+    burn, possibly in pieces)."""
     g, th = run.guidance, run.thrust
     if not len(g) or not g.burn_designed.any():
         return []
     k = np.flatnonzero(g.burn_designed)
-    taus = g.predicted_event_s[k]
-    dv_piece = np.linalg.norm(th.burn_acc, axis=1) * th.burn_duration if len(th.burn_start) else []
+    designed = g.t[k]
+    start = np.asarray(th.burn_start, float)
+    dv_piece = np.linalg.norm(th.burn_acc, axis=1) * th.burn_duration if len(start) else start
     events = []
     for i, j in enumerate(k):
-        hi = taus[i + 1] if i + 1 < len(k) else np.inf
-        sel = (th.burn_start >= taus[i] - 1e-6) & (th.burn_start < hi - 1e-6) \
-            if len(th.burn_start) else np.zeros(0, bool)
+        hi = designed[i + 1] if i + 1 < len(k) else np.inf
+        sel = (start >= designed[i]) & (start < hi)
         events.append({"row": int(g.table_row[j]) + 1, "repetition": int(g.table_repetition[j]),
-                       "source": str(g.event_source[j]), "event_time_s": float(taus[i]),
-                       "designed_at_s": float(g.t[j]),
-                       "delta_v_commanded_m_s": float(np.sum(np.asarray(dv_piece)[sel]))})
+                       "source": str(g.event_source[j]),
+                       "event_time_s": float(g.predicted_event_s[j]),
+                       "designed_at_s": float(designed[i]),
+                       "burn_start_s": float(start[sel].min()) if sel.any() else None,
+                       "delta_v_commanded_m_s": float(np.sum(dv_piece[sel]))})
     return events
 
 

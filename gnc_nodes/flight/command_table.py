@@ -41,6 +41,7 @@ SI units (m, s) in the Hill frame of :mod:`gnc_nodes.models.hill`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Annotated, Callable, Literal, Optional, Union
 
@@ -58,10 +59,13 @@ __all__ = ["TimeEvent", "PlaneEvent", "CoordinateEvent", "SphereEvent",
            "CommandTable", "CommandTableError", "load_command_table", "approach_target_x",
            "EventPrediction", "BurnCommand", "CommandTableExecutor",
            "TableFrameStatus", "CommandTableGuidance",
-           "DEFAULT_CONTINGENCY_DELAY_S", "DEFAULT_DELTA_T_S"]
+           "DEFAULT_CONTINGENCY_DELAY_S", "DEFAULT_DELTA_T_S", "BURN_FRAME_MARGIN_S"]
 
 #: δt = 30 min, the thesis's measurement-processing margin (§6.1.2).
 DEFAULT_DELTA_T_S = 1800.0
+#: A burn fitted to its frame ends this long before the frame end [s] (≫ the 1-ms execution
+#: timing error of truth_sim, so the executed burn and its ΔV-meter reading stay in the frame).
+BURN_FRAME_MARGIN_S = 1.0
 #: 2.5 δt (§6.1.2, §6.2.2).
 DEFAULT_CONTINGENCY_DELAY_S = 2.5 * DEFAULT_DELTA_T_S
 
@@ -589,19 +593,28 @@ class CommandTableGuidance:
     3. at the first frame start t ≥ τ − 2δt the burn is designed from that estimate
        (propagated to τ by the executor's predictor; :meth:`CommandTableExecutor.execute`,
        which advances the table) and flown as a finite burn of ``burn_duration_s`` from τ
-       (:func:`gnc_nodes.flight.tpbvp_hover.finite_burn`, split at frame boundaries);
+       (:func:`gnc_nodes.flight.tpbvp_hover.finite_burn`); with ``frame_length_s`` a burn
+       that would cross a frame boundary starts earlier, at that boundary minus its duration
+       and a 1-s margin, and is designed from that epoch (at most 61 s before τ), so that every
+       burn lies in one frame (the ΔV meter's reading is inserted per frame); without it a
+       crossing burn is split into contiguous pieces;
     4. the next event is predicted only from an estimate after the burn's end (the ΔV
        meter's reading inserted). A missed surface gives the executor's contingency event
        (2.5 δt after the update), locked and flown the same way.
 
-    δt = ``delta_t_s`` [s]. ``history`` (the executor's) keeps every designed burn.
+    δt = ``delta_t_s`` [s]; frame_length_s [s]: the lockstep frames t_start + k L of the
+    calls (None: no fitting). ``designed`` keeps every (BurnCommand, Burn).
     """
 
     def __init__(self, executor: CommandTableExecutor, burn_duration_s=60.0,
-                 delta_t_s=DEFAULT_DELTA_T_S, lock_window_s=7200.0 + 2 * DEFAULT_DELTA_T_S):
+                 delta_t_s=DEFAULT_DELTA_T_S, lock_window_s=7200.0 + 2 * DEFAULT_DELTA_T_S,
+                 frame_length_s=None):
         if not burn_duration_s > 0 or not delta_t_s > 0 or not lock_window_s > 2 * delta_t_s:
             raise ValueError("need burn_duration_s > 0, delta_t_s > 0 and "
                              "lock_window_s > 2 delta_t_s")
+        if frame_length_s is not None and not frame_length_s >= burn_duration_s:
+            raise ValueError(f"a {burn_duration_s} s burn does not fit a {frame_length_s} s frame")
+        self.frame_length_s = None if frame_length_s is None else float(frame_length_s)
         self.executor = executor
         self.burn_duration_s = float(burn_duration_s)
         self.delta_t_s = float(delta_t_s)
@@ -615,6 +628,15 @@ class CommandTableGuidance:
     def done(self):
         """Table completed and its last burn flown (or under way)."""
         return self.executor.done and self.locked is None
+
+    def _burn_epoch(self, tau, t_start):
+        """τ, or the latest start ≤ τ at which the burn ends ``BURN_FRAME_MARGIN_S`` before the
+        end of τ's frame (so an execution timing error cannot push it into the next)."""
+        if self.frame_length_s is None:
+            return tau
+        L = self.frame_length_s
+        frame_end = t_start + (math.floor((tau - t_start) / L + 1e-9) + 1) * L
+        return min(tau, frame_end - self.burn_duration_s - BURN_FRAME_MARGIN_S)
 
     def plan_frame(self, t_start, t_end, x_estimate, updated=True):
         """Burns of [t_start, t_end) [s], image requests [(time_s, label)] and the status.
@@ -641,7 +663,7 @@ class CommandTableGuidance:
         just_designed = False
         if self.locked is not None and t_start >= self.locked.time_s - 2 * self.delta_t_s - 1e-6:
             lock = self.locked
-            tau = max(lock.time_s, t_start)
+            tau = self._burn_epoch(max(lock.time_s, t_start), t_start)
             x_tau = ex.predictor(x, t_start, tau) if tau > t_start else x.copy()
             try:
                 cmd = ex.execute(replace(lock, time_s=tau, state=x_tau))
@@ -658,10 +680,8 @@ class CommandTableGuidance:
             if piece is not None:
                 burns.append(piece)
         shown = self.locked or self.prediction
-        if just_designed:
-            shown_cmd = self.designed[-1][0]
-            row, rep, source, tau = (shown_cmd.row_index, shown_cmd.repetition, shown_cmd.source,
-                                     shown_cmd.time_s)
+        if just_designed:                       # the event's τ (the burn may start earlier)
+            row, rep, source, tau = lock.row_index, lock.repetition, lock.source, lock.time_s
         elif shown is not None:
             row, rep, source, tau = shown.row_index, shown.repetition, shown.source, shown.time_s
         else:

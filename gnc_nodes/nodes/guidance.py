@@ -161,7 +161,8 @@ class Guidance(LockstepNode):
             sample_step_s=self.get_parameter("event_step_s").value,
             contingency_delay_s=2.5 * delta_t, toi_designer=toi_designer)
         return CommandTableGuidance(executor, self.get_parameter("burn_duration_s").value,
-                                    delta_t, self.get_parameter("lock_window_s").value)
+                                    delta_t, self.get_parameter("lock_window_s").value,
+                                    frame_length_s=self.frame_length)
 
     def on_frame(self, tick, inputs) -> None:
         if tick.final:
