@@ -8,6 +8,9 @@
 # sigma_r = 10 km, sigma_v = 10 cm/s. Body, truth, filter split and execution errors as
 # bennu_hover.yaml (same 4x4 SH model for truth, filter and guidance; no C_SRP / mu estimation:
 # the 6-state UKF). Expected in the thesis: every run reaches the home position.
+# Measured (seed 1, gnc run, 278 s wall): 5 approach + 10 hover burns, all primary events (no
+# contingency), every ΔV-meter reading inserted, within 0.72 km of home after day 32 (the 2-day
+# hover arcs bulge sunward), total ΔV 2.60 m/s, position error RMS 224 m, 100 % inside 3 sigma.
 name: bennu_approach
 description: Bennu E1, approach from 1100 km by Eq. 6.6 burns, then event-driven home hovering, 6 deg camera, UKF
 seed: 1
