@@ -13,7 +13,11 @@
 # truth and filter fly the same 4x4 SH body model (thesis: truth 5x5 + box-wing SRP, filter
 # point mass); guidance predicts and designs on point mass + solar tide + SRP (thesis: circular
 # Hill point mass; the SH model makes the -5 -> -2 km TPBVP fall back to a ~1-min continuation). Thesis result: every run completes the table, mean total
-# delta-v 2.759 m/s (Fig. 6.15). Not in CI (a few minutes of wall time): gnc run this file.
+# delta-v 2.759 m/s (Fig. 6.15). Not in CI (~15 min of wall time): gnc run this file.
+# Measured (seed 6, gnc run, 1051 s wall on 2 shared cores): table completed, 77 burns (the
+# table's 77), all primary events (no backup, no contingency), every ΔV-meter reading inserted;
+# total ΔV 2.544 m/s (truth; -7.8 % of 2.759, inside the ±10 %), position error RMS 79 m, 99.5 %
+# inside 3 sigma; TOI at day 145.1, then 1.22-1.56 km from the centre for the last 16.9 days.
 name: bennu_close_hover_toi
 description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF
 seed: 6
