@@ -5,9 +5,11 @@
 # x-axis point of Eq. 6.6 towards x_goal = -10 km, then 2-day hovers fired at each -> +x crossing
 # of x = -10 km until day 50 (contingency burns recover a missed crossing). Narrow 6 deg camera
 # (N_p = 1000, every 2 h, plus the images guidance requests around each burn); prior (Tab. 6.3):
-# sigma_r = 10 km, sigma_v = 10 cm/s. Body, truth, filter split and execution errors as
-# bennu_hover.yaml (same 4x4 SH model for truth, filter and guidance; no C_SRP / mu estimation:
-# the 6-state UKF). Expected in the thesis: every run reaches the home position.
+# sigma_r = 10 km, sigma_v = 10 cm/s, sigma_CSRP = 0.5, sigma_mu = 5 mu, sigma_R a [GAP] of the
+# notes read as 0.5 R (the T1 value). Fidelity split of §6.2.1: truth 5x5 SH + box-wing SRP, the
+# UKF on r, v, C_SRP, R, mu with point-mass gravity and cannonball SRP, guidance on point mass.
+# Expected in the thesis: every run reaches the home position (the offline Monte Carlo of the
+# same check: gnc reproduce bennu-campaign --case e1).
 # Measured (seed 1, gnc run, 278 s wall): 5 approach + 10 hover burns, all primary events (no
 # contingency), every ΔV-meter reading inserted, within 0.72 km of home after day 32 (the 2-day
 # hover arcs bulge sunward), total ΔV 2.60 m/s, position error RMS 224 m, 100 % inside 3 sigma.
@@ -24,7 +26,7 @@ body:
   shape_file: ../../shared/data/shapes/bennu_1474.obj
   density_kg_m3: 1249.4
   gm_m3_s2: 5.2                # Tab. 6.1
-  harmonic_degree: 4
+  harmonic_degree: 5          # the thesis's 5x5 truth field
   spin_period_s: 15444.0
   frame: hill
   orbit: bennu
@@ -39,6 +41,7 @@ nodes:
     thrust.pointing_sigma_rad: 0.001
     escape_radius_m: 2.0e6
     ack_timeout_s: 300.0
+    srp.model: box_wing        # truth only: attitude-dependent box-wing (filter: cannonball)
   centroid_camera:
     image_interval_s: 7200.0   # 2 h (§6.1.2)
     fov_deg: 6.0               # the narrow camera (Tab. 6.3); fits down to 19.08 R = 4.69 km
@@ -53,6 +56,10 @@ nodes:
     accel_noise_psd: 1.0e-13
     gate_sigma: 5.0
     initial_sigma: [10000.0, 10000.0, 10000.0, 0.1, 0.1, 0.1]   # Tab. 6.3
+    estimate_parameters: [c_srp, radius, mu]
+    parameter_sigma: [0.5, 123.0, 26.0]        # Tab. 6.3: 0.5, (0.5 R), 5 mu
+    initial_parameters: []                     # drawn from the prior with the seed
+    gravity_model: point_mass                  # §6.2.1: the filter flies mu/r^2
   guidance:
     mode: command_table
     hover_point_m: [-10000.0, 0.0, 0.0]   # home; the start is this plus initial_state.offset_m

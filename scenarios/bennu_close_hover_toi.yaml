@@ -8,18 +8,23 @@
 # (dt = 30 min), the TPBVP burn designed at tau - 2 dt from the estimate and flown as a 60-s burn,
 # a contingency burn 2.5 dt after an update that finds no event. The TOI is designed on board
 # (Algorithm 2) from the estimated C_SRP and mu when nav_filter estimates them, else nominal.
-# Start, prior, truth, sensors and filter as bennu_hover.yaml (E2 start, Tab. 6.4 prior, 60 deg
-# camera every 2 h, dv_meter, UKF on position and velocity); the same simpler fidelity split:
-# truth and filter fly the same 4x4 SH body model (thesis: truth 5x5 + box-wing SRP, filter
-# point mass); guidance predicts and designs on point mass + solar tide + SRP (thesis: circular
-# Hill point mass; the SH model makes the -5 -> -2 km TPBVP fall back to a ~1-min continuation). Thesis result: every run completes the table, mean total
-# delta-v 2.759 m/s (Fig. 6.15). Not in CI (~15 min of wall time): gnc run this file.
+# Start, prior and sensors as bennu_hover.yaml (E2 start, Tab. 6.4 prior, 60 deg camera every
+# 2 h, dv_meter). The thesis's fidelity split (§6.2.1): truth = 5x5 SH of the constant-density
+# shape (on the body spinning about Hill +z; the thesis uses the real pole) + the box-wing SRP of
+# the asteroid-pointing spacecraft (truth_sim srp.model box_wing); nav_filter = UKF on r, v,
+# C_SRP, R, mu with point-mass gravity and the cannonball SRP (gravity_model point_mass);
+# guidance predicts and designs on point mass + solar tide + SRP at the body's nominal mu
+# (thesis: circular Hill point mass; the SH model makes the -5 -> -2 km TPBVP fall back to a
+# ~1-min continuation), the TOI from the estimated C_SRP and mu. Thesis result: every run
+# completes the table, mean total delta-v 2.759 m/s (Fig. 6.15). Not in CI (~15-20 min of wall
+# time): gnc run this file. The offline Monte Carlo of the same check is
+# gnc reproduce bennu-campaign --case e2.
 # Measured (seed 6, gnc run, 1051 s wall on 2 shared cores): table completed, 77 burns (the
 # table's 77), all primary events (no backup, no contingency), every ΔV-meter reading inserted;
 # total ΔV 2.544 m/s (truth; -7.8 % of 2.759, inside the ±10 %), position error RMS 79 m, 99.5 %
 # inside 3 sigma; TOI at day 145.1, then 1.22-1.56 km from the centre for the last 16.9 days.
 name: bennu_close_hover_toi
-description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF
+description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF on r, v, C_SRP, R, mu; box-wing truth
 seed: 6
 duration_s: 13996800.0         # 162 days (the table ends near day 158)
 frame_length_s: 1800.0         # 30 min; images every 4 frames
@@ -31,7 +36,7 @@ body:
   shape_file: ../../shared/data/shapes/bennu_1474.obj
   density_kg_m3: 1249.4        # mu / (G 4/3 pi 246^3), only used if gm_m3_s2 = 0
   gm_m3_s2: 5.2                # Tab. 6.1
-  harmonic_degree: 4
+  harmonic_degree: 5          # the thesis's 5x5 truth field
   spin_period_s: 15444.0       # 4.29 h
   frame: hill
   orbit: bennu                 # A = 1.126 AU, E = 0.2, perihelion at t = 0 (Tab. 6.1)
@@ -46,6 +51,7 @@ nodes:
     thrust.pointing_sigma_rad: 0.001
     escape_radius_m: 50000.0
     ack_timeout_s: 300.0       # a TPBVP continuation may take tens of seconds of wall time
+    srp.model: box_wing        # truth only: attitude-dependent box-wing (filter: cannonball)
   centroid_camera:
     image_interval_s: 7200.0   # 2 h (§6.1.2)
     fov_deg: 60.0
@@ -61,6 +67,10 @@ nodes:
     gate_sigma: 5.0
     # Tab. 6.4: sigma_rx 31.6 m, sigma_ry,rz 1 m, sigma_vx 0.141 mm/s, sigma_vy,vz 0.2 mm/s (cm/s reading)
     initial_sigma: [31.6, 1.0, 1.0, 1.41e-4, 2.0e-4, 2.0e-4]
+    estimate_parameters: [c_srp, radius, mu]
+    parameter_sigma: [1.0e-2, 0.707, 0.2002]   # Tab. 6.4 (R read in km, as bennu_hover)
+    initial_parameters: []                     # drawn from the prior with the seed
+    gravity_model: point_mass                  # §6.2.1: the filter flies mu/r^2
   guidance:
     mode: command_table
     hover_point_m: [-10000.0, 0.0, 0.0]   # the home position (the table's first hover point)
