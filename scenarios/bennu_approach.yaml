@@ -10,9 +10,10 @@
 # UKF on r, v, C_SRP, R, mu with point-mass gravity and cannonball SRP, guidance on point mass.
 # Expected in the thesis: every run reaches the home position (the offline Monte Carlo of the
 # same check: gnc reproduce bennu-campaign --case e1).
-# Measured (seed 1, gnc run, 278 s wall): 5 approach + 10 hover burns, all primary events (no
-# contingency), every ΔV-meter reading inserted, within 0.72 km of home after day 32 (the 2-day
-# hover arcs bulge sunward), total ΔV 2.60 m/s, position error RMS 224 m, 100 % inside 3 sigma.
+# Measured (gnc run, 236 s wall, 18,000x real time): 5 approach + 10 hover burns, all primary
+# events, every dV-meter reading inserted; within 0.72 km of home after day 32 (the 2-day hover
+# arcs bulge sunward); total dV 2.61 m/s; position error RMS 619 m (the 1100-km approach
+# dominates), 99.9 % inside 3 sigma; final 1 sigma: mu 0.95 % (error -1.3 %), C_SRP 0.2 %, R 0.23 %.
 name: bennu_approach
 description: Bennu E1, approach from 1100 km by Eq. 6.6 burns, then event-driven home hovering, 6 deg camera, UKF
 seed: 1
