@@ -36,10 +36,10 @@ def test_hill_orbits_are_the_parameter_sets():
     from gnc_nodes.models.hill import (APOPHIS, HILL_ORBITS, MU_SUN_IAU_M3S2,
                                        MU_SUN_VETRISANO_M3S2, hill_orbit)
     from gnc_nodes.models.small_bodies import BENNU
-    assert HILL_ORBITS == ("apophis", "bennu")
+    assert HILL_ORBITS == ("apophis", "bennu", "tco_2006_rh120")
     assert hill_orbit("bennu") == (BENNU.asteroid, MU_SUN_IAU_M3S2)
     assert hill_orbit("apophis") == (APOPHIS, MU_SUN_VETRISANO_M3S2)
-    with pytest.raises(ValueError, match="expected one of apophis, bennu"):
+    with pytest.raises(ValueError, match="expected one of apophis, bennu, tco_2006_rh120"):
         hill_orbit("ceres")
 
 
