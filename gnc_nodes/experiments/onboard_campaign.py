@@ -324,7 +324,7 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
         elif t > t_prev:
             x_true = config.truth.propagate(x_true, t_prev, t)
         r_true = float(np.linalg.norm(x_true[:3]))
-        if toi_time is not None:
+        if toi_time is not None and t > toi_time:      # on the terminator orbit
             radii_after_toi.append(r_true)
         if r_true <= config.impact_radius_m:
             failure = "impact"
