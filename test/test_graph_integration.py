@@ -217,9 +217,14 @@ def test_node_that_stops_acknowledging_is_named(tmp_path):
         os.kill(pid, signal.SIGCONT) if _alive(pid) else None
     assert proc.returncode == 1
     assert "no acknowledgement within 5 s from" in err
-    # the stalled node is named as silent; the nodes downstream of it say what they wait for
+    # The stalled node is named as silent; a node downstream of it that has not acknowledged
+    # says what it waits for. Whether nav_filter is among the missing depends on where SIGSTOP
+    # lands: after lidar published the frame's batch but before its own ack, nav_filter has
+    # everything and acknowledges (seen under load), so only lidar is missing. Never "silent".
     assert "/sc1/lidar (silent: stopped or hung)" in err
-    assert "/sc1/nav_filter (frame" in err and "waiting for lidar" in err
+    assert "/sc1/nav_filter (silent" not in err
+    if "/sc1/nav_filter (" in err:
+        assert "/sc1/nav_filter (frame" in err and "waiting for lidar" in err
     assert _count_readable(out / "run.mcap") > 10
 
 
