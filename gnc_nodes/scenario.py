@@ -150,6 +150,14 @@ class NavFilterParams(_Strict):
     # Hill frame: "body" = the body's gravity (as the truth), "point_mass" = μ/r² only
     # (Takahashi 2022 §6.2.1: truth 5×5 harmonics, filter point mass)
     gravity_model: Literal["body", "point_mass"] = "body"
+    # Hill frame, Takahashi 2022 §2.2 / App. D: the burn slot [dvx, dvy, dvz, tau] in the
+    # state, the ΔV meter's reading as its a priori; σ [m/s] of a burn the meter missed
+    maneuver_slot: bool = False
+    unmetered_burn_sigma_m_s: Positive = 1.0e-3
+    # Takahashi 2022 §3.3: the iterated smoother designs each burn (at guidance's τ − 2δt
+    # image; 0 = off, the filter estimate designs it); needs maneuver_slot
+    smoother_iterations: Annotated[int, Field(ge=0, le=50)] = 0
+    smoother_rtol: Positive = 1.0e-4
 
     @field_validator("initial_sigma")
     @classmethod
@@ -169,6 +177,9 @@ class NavFilterParams(_Strict):
         if self.initial_parameters and len(self.initial_parameters) != len(est):
             raise ValueError(f"initial_parameters: {len(self.initial_parameters)} values for "
                              f"{len(est)} estimated parameters {est} (or [] to draw them)")
+        if self.smoother_iterations and not self.maneuver_slot:
+            raise ValueError("smoother_iterations > 0 needs maneuver_slot: true (the design "
+                             "smoother's arc crosses the last burn, which only the slot models)")
         return self
 
 
@@ -337,6 +348,14 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         if "c_srp" in nf_p.estimate_parameters and not s.body.srp_accel_1au_m_s2 > 0:
             problems.append("nodes.nav_filter.estimate_parameters: c_srp scales the SRP term; "
                             "set body.srp_accel_1au_m_s2 > 0")
+    if nf_p is not None and nf_p.maneuver_slot and not hill:
+        problems.append("nodes.nav_filter.maneuver_slot: needs body.frame 'hill'")
+    if nf_p is not None and nf_p.smoother_iterations:
+        if "centroid_camera" not in nf_p.sensors or s.nodes.guidance.mode != "command_table":
+            problems.append("nodes.nav_filter.smoother_iterations: the design smoother runs at "
+                            "the centroid-camera image guidance requests at τ − 2δt; it needs "
+                            "guidance.mode 'command_table' and centroid_camera in "
+                            "nav_filter.sensors")
     if not hill and nf_p is not None and nf_p.gravity_model != "body":
         problems.append("nodes.nav_filter.gravity_model: 'point_mass' needs body.frame 'hill' "
                         "(the body-fixed filters fly the body's gravity)")

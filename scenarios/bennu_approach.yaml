@@ -10,10 +10,12 @@
 # UKF on r, v, C_SRP, R, mu with point-mass gravity and cannonball SRP, guidance on point mass.
 # Expected in the thesis: every run reaches the home position (the offline Monte Carlo of the
 # same check: gnc reproduce bennu-campaign --case e1).
-# Measured (gnc run, 236 s wall, 18,000x real time): 5 approach + 10 hover burns, all primary
-# events, every dV-meter reading inserted; within 0.72 km of home after day 32 (the 2-day hover
-# arcs bulge sunward); total dV 2.61 m/s; position error RMS 619 m (the 1100-km approach
-# dominates), 99.9 % inside 3 sigma; final 1 sigma: mu 0.95 % (error -1.3 %), C_SRP 0.2 %, R 0.23 %.
+# Measured (gnc run, 296 s wall, 14,600x real time): 5 approach + 10 hover burns, all primary
+# events; every dV-meter reading inserted as the (dV, tau) slot's a priori and every burn
+# designed from the iterated smoother (3-5 iterations over the 61 images of each 5-day arc);
+# within 0.66 km of home after day 32 (the 2-day hover arcs bulge sunward); total dV 2.61 m/s;
+# position error RMS 557 m (the 1100-km approach dominates), 99.98 % inside 3 sigma; final:
+# mu -1.3 % (1 sigma 0.95 %), C_SRP +0.06 % (0.21 %), R -0.27 % (0.22 %).
 name: bennu_approach
 description: Bennu E1, approach from 1100 km by Eq. 6.6 burns, then event-driven home hovering, 6 deg camera, UKF
 seed: 1
@@ -61,6 +63,8 @@ nodes:
     parameter_sigma: [0.5, 123.0, 26.0]        # Tab. 6.3: 0.5, (0.5 R), 5 mu
     initial_parameters: []                     # drawn from the prior with the seed
     gravity_model: point_mass                  # §6.2.1: the filter flies mu/r^2
+    maneuver_slot: true                        # §2.2 / App. D: the (dV, tau) slot, the meter's reading its a priori
+    smoother_iterations: 6                     # §3.3: each burn designed from the iterated smoother
   guidance:
     mode: command_table
     hover_point_m: [-10000.0, 0.0, 0.0]   # home; the start is this plus initial_state.offset_m

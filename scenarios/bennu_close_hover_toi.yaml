@@ -75,6 +75,8 @@ nodes:
     parameter_sigma: [1.0e-2, 0.707, 0.2002]   # Tab. 6.4 (R read in km, as bennu_hover)
     initial_parameters: []                     # drawn from the prior with the seed
     gravity_model: point_mass                  # §6.2.1: the filter flies mu/r^2
+    maneuver_slot: true                        # §2.2 / App. D: the (dV, tau) slot, the meter's reading its a priori
+    smoother_iterations: 6                     # §3.3: each burn designed from the iterated smoother
   guidance:
     mode: command_table
     hover_point_m: [-10000.0, 0.0, 0.0]   # the home position (the table's first hover point)

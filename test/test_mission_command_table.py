@@ -93,7 +93,8 @@ def test_burns_locked_designed_and_flown_on_the_thesis_timing(flown):
 def test_requested_images_are_taken(flown):
     """Notes §6: 'guidance must be able to request images'. Three requests per burn (τ − 2δt,
     τ − δt, τ + δt, δt = 30 min, to 1 ms of the locked τ), each an image in the bag at exactly
-    that time (ns), besides the 2-h grid: 1 + 12/day × 5.5 days = 67 grid images + 12."""
+    that time (ns) with the request's label, besides the 2-h grid (label empty): 1 + 12/day ×
+    5.5 days = 67 grid images + 12."""
     from gnc_nodes.analysis.bag_reader import decode_run
     run_dir, summary, run = flown
     d = decode_run(run_dir, keys=["image_request", "centroid_camera"])
@@ -103,10 +104,13 @@ def test_requested_images_are_taken(flown):
                 for k, lab in ((-2, "tau-2dt"), (-1, "tau-dt"), (1, "tau+dt"))]
     assert [lab for _, lab in req] == [lab for _, lab in expected]
     np.testing.assert_allclose([t for t, _ in req], [t for t, _ in expected], atol=1e-3)
-    shots = np.array([s.time_s for m in d.get("centroid_camera") for s in m.samples])
-    for t, _ in req:
-        assert np.min(np.abs(shots - round(t, 9))) < 1e-9, t
-    assert len(shots) == 67 + len(req)
+    samples = [s for m in d.get("centroid_camera") for s in m.samples]
+    shots = np.array([s.time_s for s in samples])
+    labels = np.array([s.label for s in samples])
+    for t, lab in req:
+        k = int(np.argmin(np.abs(shots - round(t, 9))))
+        assert abs(shots[k] - round(t, 9)) < 1e-9 and labels[k] == lab, (t, lab, labels[k])
+    assert len(shots) == 67 + len(req) and np.count_nonzero(labels == "") == 67
     assert summary["measurements"]["per_sensor"]["centroid"]["accepted"] == len(shots)
 
 

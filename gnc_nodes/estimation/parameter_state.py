@@ -64,7 +64,8 @@ from gnc_nodes.models.srp import CannonballSRP
 
 __all__ = ["STATE_DIM", "POSITION", "VELOCITY", "CSRP_INDEX", "RADIUS_INDEX", "MU_INDEX",
            "SLOTS", "STATE_NAMES", "PARAMETER_NAMES", "EstimatedPointMass", "ScaledTerm",
-           "HillParameterDynamics", "parameter_dynamics_from_hill", "ParameterStateDynamics",
+           "HillParameterDynamics", "parameter_dynamics_from_hill", "ManeuverSlotDynamics",
+           "ParameterStateDynamics",
            "process_noise", "insert_maneuver", "null_maneuver_prior", "pack_state",
            "with_point_mass_gravity"]
 
@@ -339,7 +340,96 @@ def parameter_dynamics_from_hill(dynamics: HillFrameDynamics, mu_m3s2, estimated
                                  dynamics.rtol, dynamics.atol)
 
 
-class ParameterStateDynamics:
+class ManeuverSlotDynamics:
+    """DynamicsModel (n = coast.n + 4): a coast state followed by one burn slot [ΔV (3), τ].
+
+    coast: any DynamicsModel whose state starts with [r, v] (``propagate``,
+    ``propagate_many``, ``propagate_stm`` and ``jacobian``; e.g. a
+    :class:`HillParameterDynamics`, or the thrusted Hill dynamics of the onboard filter); the
+    slot occupies X[m:m+3] (ΔV [m/s], the coast's velocity frame) and X[m+3] (τ [s]),
+    m = coast.n (:attr:`slots`). A burn with t0 ≤ τ < t1 is applied as the impulsive jump of
+    :mod:`gnc_nodes.models.maneuver` (v⁺ = v⁻ + ΔV; Φ(τ⁺, τ⁻) with ∂v/∂ΔV = I, ∂r/∂τ = −ΔV and
+    the exact Coriolis ∂v/∂τ = −(∂a/∂v) ΔV), Φ(t1, t0) = Φ(t1, τ⁺) Φ(τ⁺, τ⁻) Φ(τ⁻, t0)
+    (Eq. D.1); otherwise the slot is constant and Φ is the coast's, embedded.
+    ``propagate_many`` groups the states by τ (sigma points share it except those displaced
+    along τ), so the coast stays one batched call per group. fire=False: the slot is carried
+    as constants and never applied (a filter that applies the jump itself, at its estimated
+    τ, :meth:`gnc_nodes.flight.hill_filters.HillFilter.predict_to`).
+    """
+
+    def __init__(self, coast, fire=True):
+        self.coast = coast
+        self.fire = bool(fire)
+        m = int(coast.n)
+        self.n = m + 4
+        self.slots = ManeuverSlots(delta_v_index=m, burn_time_index=m + 3)
+
+    def _coast(self, x, t0, t1, with_stm):
+        """Coast of X (n,) from t0 to t1 (no burn); returns (X1, Φ (n, n) or None)."""
+        m = self.n - 4
+        out = x.copy()
+        if t1 == t0:
+            return out, (np.eye(self.n) if with_stm else None)
+        if not with_stm:
+            out[:m] = self._coast_state(x[:m], t0, t1)
+            return out, None
+        out[:m], phi_m = self.coast.propagate_stm(x[:m], t0, t1)
+        phi = np.eye(self.n)
+        phi[:m, :m] = phi_m
+        return out, phi
+
+    def _coast_state(self, x_coast, t0, t1):
+        return self.coast.propagate(x_coast, t0, t1)
+
+    def _flow(self, x, t0, t1, with_stm):
+        x = np.asarray(x, float).reshape(self.n)
+        tau = float(x[self.slots.burn_time_index])
+        if not (self.fire and t0 <= tau < t1):
+            return self._coast(x, t0, t1, with_stm)
+        x_minus, phi_before = self._coast(x, t0, tau, with_stm)
+        x_plus = impulse_state_jump(x_minus, self.slots)
+        x1, phi_after = self._coast(x_plus, tau, t1, with_stm)
+        if not with_stm:
+            return x1, None
+        acc_v = self.coast.jacobian(tau, x_plus[:self.n - 4])[3:6, 3:6]
+        jump = impulse_transition(x_minus, self.slots, accel_velocity_partial=acc_v)
+        return x1, phi_after @ jump @ phi_before
+
+    def jacobian(self, t, x) -> np.ndarray:
+        """Continuous-time A = ∂Ẋ/∂X (n, n) between burns (slot columns zero)."""
+        m = self.n - 4
+        a = np.zeros((self.n, self.n))
+        a[:m, :m] = self.coast.jacobian(t, np.asarray(x, float)[:m])
+        return a
+
+    def propagate(self, x, t0, t1) -> np.ndarray:
+        """X (n,) at t1 from X at t0 [s], applying the slot's burn if t0 ≤ τ < t1."""
+        return self._flow(x, t0, t1, False)[0]
+
+    def propagate_stm(self, x, t0, t1):
+        """(X(t1) (n,), Φ(t1, t0) (n, n)), burn jump included (Eq. D.1)."""
+        return self._flow(x, t0, t1, True)
+
+    def propagate_many(self, X, t0, t1) -> np.ndarray:
+        """(k, n) -> (k, n): one batched coast per group of states with the same τ."""
+        X = np.array(X, float).reshape(-1, self.n)
+        m, k_tau = self.n - 4, self.slots.burn_time_index
+        taus = X[:, k_tau]
+        fires = (t0 <= taus) & (taus < t1) & self.fire
+        out = X.copy()
+        if not fires.any():
+            out[:, :m] = self.coast.propagate_many(X[:, :m], t0, t1)
+            return out
+        out[~fires, :m] = self.coast.propagate_many(X[~fires, :m], t0, t1)
+        for tau in np.unique(taus[fires]):
+            g = np.flatnonzero(fires & (taus == tau))
+            s = self.coast.propagate_many(X[g, :m], t0, tau)
+            s[:, 3:6] += X[g][:, self.slots.delta_v]
+            out[g, :m] = self.coast.propagate_many(s, tau, t1)
+        return out
+
+
+class ParameterStateDynamics(ManeuverSlotDynamics):
     """DynamicsModel (n = 13) of X = [r, v, C_SRP, R, μ, ΔV_i, τ_i] in a Hill frame.
 
     orbit: the frame's orbit (``state(t) -> OrbitState``, e.g. ``body.orbit()``);
@@ -348,12 +438,9 @@ class ParameterStateDynamics:
     parameter (solar tide, a third-body gravity gradient, ...); rtol / atol: DOP853 tolerances
     (atol in m, m/s and STM units). gravity: terms linear in μ at ``gravity_mu_m3s2`` μ₀
     (default: the point mass, :class:`EstimatedPointMass` at μ₀ = 1), scaled by the state's
-    μ/μ₀. The coasts are those of :class:`HillParameterDynamics` with all three parameters;
-    the flow of sigma points (``propagate_many``) loops over ``propagate``.
+    μ/μ₀. The coasts are those of :class:`HillParameterDynamics` with all three parameters,
+    the burn slot that of :class:`ManeuverSlotDynamics` (at :data:`SLOTS`).
     """
-
-    n = STATE_DIM
-    slots = SLOTS
 
     def __init__(self, orbit, srp_accel_1au_m_s2, fixed_terms=(), rtol=1e-10, atol=1e-12,
                  gravity=None, gravity_mu_m3s2=1.0):
@@ -366,58 +453,18 @@ class ParameterStateDynamics:
             orbit, self.gravity, 1.0 if gravity is None else gravity_mu_m3s2,
             (CannonballSRP(self.srp_accel_1au),), self.fixed_terms, PARAMETER_NAMES,
             self.rtol, self.atol)
+        super().__init__(self.coast_dynamics)
+        assert self.n == STATE_DIM and self.slots == SLOTS
 
-    # ------------------------------------------------------------------ 6-state views
     def hill_dynamics(self, x) -> HillFrameDynamics:
         """The 6-state HillFrameDynamics with x's C_SRP and μ (what guidance targets with)."""
         return self.coast_dynamics.hill_dynamics(np.asarray(x, float)[:9])
 
-    def jacobian(self, t, x) -> np.ndarray:
-        """Continuous-time A = ∂Ẋ/∂X (13, 13) between burns (ΔV, τ columns zero)."""
-        a = np.zeros((self.n, self.n))
-        a[:9, :9] = self.coast_dynamics.jacobian(t, np.asarray(x, float)[:9])
-        return a
-
-    # ------------------------------------------------------------------ coasts
-    def _coast(self, x, t0, t1, with_stm):
-        """Coast of X (13,) from t0 to t1 (no burn); returns (X1, Φ (13, 13) or None)."""
-        x = np.asarray(x, float)
-        if t1 == t0:
-            return x.copy(), (np.eye(self.n) if with_stm else None)
-        out = x.copy()
-        if not with_stm:
-            out[:6] = self.hill_dynamics(x).propagate(x[:6], t0, t1)
-            return out, None
-        out[:9], phi9 = self.coast_dynamics.propagate_stm(x[:9], t0, t1)
-        phi = np.eye(self.n)
-        phi[:9, :9] = phi9
-        return out, phi
-
-    def _flow(self, x, t0, t1, with_stm):
-        x = np.asarray(x, float).reshape(self.n)
-        tau = float(x[SLOTS.burn_time_index])
-        if not t0 <= tau < t1:
-            return self._coast(x, t0, t1, with_stm)
-        x_minus, phi_before = self._coast(x, t0, tau, with_stm)
-        x_plus = impulse_state_jump(x_minus, SLOTS)
-        x1, phi_after = self._coast(x_plus, tau, t1, with_stm)
-        if not with_stm:
-            return x1, None
-        acc_v = self.hill_dynamics(x_plus).jacobian(tau, x_plus[:6])[3:6, 3:6]
-        jump = impulse_transition(x_minus, SLOTS, accel_velocity_partial=acc_v)
-        return x1, phi_after @ jump @ phi_before
-
-    # ------------------------------------------------------------------ DynamicsModel
-    def propagate(self, x, t0, t1) -> np.ndarray:
-        """X (13,) at t1 from X at t0 [s], applying the slot's burn if t0 ≤ τ < t1."""
-        return self._flow(x, t0, t1, False)[0]
-
-    def propagate_stm(self, x, t0, t1):
-        """(X(t1) (13,), Φ(t1, t0) (13, 13)), burn jump included (Eq. D.1)."""
-        return self._flow(x, t0, t1, True)
-
-    def propagate_many(self, X, t0, t1) -> np.ndarray:
-        return np.array([self.propagate(x, t0, t1) for x in np.asarray(X, float)])
+    def _coast_state(self, x_coast, t0, t1):
+        # the 6-state flow at the state's C_SRP and μ (the campaigns' published numbers)
+        out = np.array(x_coast, float)
+        out[:6] = self.hill_dynamics(out).propagate(out[:6], t0, t1)
+        return out
 
 
 def process_noise(dt_s, sigma_acc_m_s2, n=STATE_DIM) -> np.ndarray:
@@ -430,16 +477,19 @@ def process_noise(dt_s, sigma_acc_m_s2, n=STATE_DIM) -> np.ndarray:
     return q
 
 
-def insert_maneuver(x, P, prior_x, prior_P):
+def insert_maneuver(x, P, prior_x, prior_P, slots=SLOTS):
     """(X, P) with the (ΔV_i, τ_i) slot replaced by an a priori (4,), (4, 4) (notes §2.2).
 
     prior_x, prior_P: e.g. ``DvMeasurement.prior()`` of :mod:`gnc_nodes.models.dv_meter`. The
     slot's cross-covariances are zeroed: the reading is independent of everything the filter
-    knows. Returns copies.
+    knows. slots: where ΔV and τ sit (contiguous, τ after ΔV; default the 13-element state's).
+    Returns copies.
     """
     x = np.array(x, float)
     P = np.array(P, float)
-    s = slice(SLOTS.delta_v_index, SLOTS.burn_time_index + 1)
+    s = slice(slots.delta_v_index, slots.burn_time_index + 1)
+    if slots.burn_time_index != slots.delta_v_index + 3:
+        raise ValueError(f"insert_maneuver needs τ right after ΔV, got {slots}")
     x[s] = np.asarray(prior_x, float).reshape(4)
     P[s, :] = 0.0
     P[:, s] = 0.0

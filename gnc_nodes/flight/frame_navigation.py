@@ -30,7 +30,8 @@ import numpy as np
 
 from gnc_nodes.estimation.parameter_state import PARAMETER_NAMES, with_point_mass_gravity
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
-from gnc_nodes.flight.hill_filters import CENTROID, DELTA_V, RANGE_ANGLES, HillFilter
+from gnc_nodes.flight.hill_filters import (CENTROID, DELTA_V, RANGE_ANGLES, SLOT_STATE_NAMES,
+                                           HillFilter)
 from gnc_nodes.flight.hover_filters import HoverFilter
 from gnc_nodes.models.thrust import command_thrust
 
@@ -61,17 +62,20 @@ def measurements_from_batch(kind: str, batch) -> list[Measurement]:
     RANGE_ANGLES (RangeAnglesArray): value [range, azimuth, elevation] (3,), sigma
     (range_sigma, angle_sigma), time the sample's exact ``time_s``.
     CENTROID (CentroidObservationArray): value [−r̂ (3), R/r] (4,), sigma σ_θ, time ``time_s``.
-    DELTA_V (DeltaVMeasurementArray): value [ΔV (3), burn start, burn duration] (5,), sigma
-    σ_ΔV, time the burn end (the message stamp)."""
+    DELTA_V (DeltaVMeasurementArray): value [ΔV (3), burn start, burn duration, measured burn
+    time τ, σ_τ] (7,), sigma σ_ΔV, time the burn end (the message stamp). CENTROID keeps the
+    image's ``label`` (why it was taken; "" in bags recorded before the field existed)."""
     if kind == DELTA_V:
         return [Measurement(_stamp_s(m.header.stamp), DELTA_V,
-                            np.array([*_vec(m.delta_v), m.start_time_s, m.duration_s], float)
-                            if m.valid else np.full(5, np.nan), float(m.delta_v_sigma))
+                            np.array([*_vec(m.delta_v), m.start_time_s, m.duration_s,
+                                      m.burn_time_s, m.burn_time_sigma], float)
+                            if m.valid else np.full(7, np.nan), float(m.delta_v_sigma))
                 for m in batch.measurements]
     if kind == CENTROID:
         return [Measurement(float(s.time_s), CENTROID,
                             np.array([*_vec(s.direction), s.apparent_size], float) if s.valid
-                            else np.full(4, np.nan), float(s.sigma_theta))
+                            else np.full(4, np.nan), float(s.sigma_theta),
+                            label=str(getattr(s, "label", "")))
                 for s in batch.samples]
     if kind == RANGE_ANGLES:
         return [Measurement(float(s.time_s), RANGE_ANGLES,
@@ -156,6 +160,14 @@ class NavigatorConfig:
     # Hill frame: the filter's gravity model, "body" (the body's own terms, as the truth) or
     # "point_mass" (μ/r² only: Takahashi 2022 §6.2.1's lower-fidelity filter body)
     gravity_model: str = "body"
+    # Hill frame, Takahashi 2022 §2.2 / §3.3: carry the burn slot [dvx, dvy, dvz, tau] after
+    # the parameters (the ΔV meter's reading as its a priori); the σ [m/s] of a commanded
+    # burn the meter did not report validly; and the iterated smoother of the burn design
+    # (iterations per design image, 0 = off; needs maneuver_slot) with its relative tolerance
+    maneuver_slot: bool = False
+    unmetered_burn_sigma_m_s: float = 1.0e-3
+    smoother_iterations: int = 0
+    smoother_rtol: float = 1.0e-4
 
     @classmethod
     def from_parameters(cls, params: dict) -> "NavigatorConfig":
@@ -188,7 +200,7 @@ class NavigatorConfig:
                 and math.isfinite(self.ukf_beta)):
             raise ValueError(f"ukf_alpha must be > 0 and ukf_beta finite; got "
                              f"{self.ukf_alpha!r}, {self.ukf_beta!r}")
-        n = len(STATE_NAMES) + len(self.estimate_parameters)
+        n = len(STATE_NAMES) + len(self.estimate_parameters) + (4 if self.maneuver_slot else 0)
         if not self.ukf_kappa > -n or not math.isfinite(self.ukf_kappa):
             raise ValueError(f"ukf_kappa must be > -{n} (n + kappa > 0, n = {n} states); "
                              f"got {self.ukf_kappa!r}")
@@ -205,6 +217,17 @@ class NavigatorConfig:
             raise ValueError(f"parameter_sigma ({len(self.parameter_sigma)}) and "
                              f"initial_parameters ({len(self.initial_parameters)}) need one "
                              f"value per estimated parameter ({len(est)}: {est})")
+        if not self.unmetered_burn_sigma_m_s > 0 or self.smoother_iterations < 0 \
+                or not self.smoother_rtol > 0:
+            raise ValueError(f"unmetered_burn_sigma_m_s and smoother_rtol must be > 0 and "
+                             f"smoother_iterations >= 0; got {self.unmetered_burn_sigma_m_s!r}, "
+                             f"{self.smoother_rtol!r}, {self.smoother_iterations!r}")
+        if self.smoother_iterations and not self.maneuver_slot:
+            raise ValueError("smoother_iterations > 0 needs maneuver_slot: true (the design "
+                             "smoother's arc crosses the last burn, which only the slot models)")
+        if self.smoother_iterations and "centroid_camera" not in self.sensors:
+            raise ValueError("smoother_iterations > 0 needs the centroid_camera sensor (the "
+                             "design image is a requested centroid-camera image)")
         if not all(s > 0 and math.isfinite(s) for s in self.parameter_sigma) \
                 or not all(math.isfinite(v) for v in self.initial_parameters):
             raise ValueError(f"parameter_sigma must be > 0 and finite, initial_parameters "
@@ -241,16 +264,17 @@ class FrameNavigator:
                          zip(config.initial_parameters, config.parameter_sigma)))
         parameters = [p for p in PARAMETER_NAMES if p in given]
         #: names of the state elements (NavEstimate.state_names)
-        self.state_names = STATE_NAMES + parameters
+        self.state_names = STATE_NAMES + parameters + (list(SLOT_STATE_NAMES)
+                                                       if config.maneuver_slot else [])
         sig = np.concatenate([np.asarray(config.initial_sigma, float),
                               [given[p][1] for p in parameters]])
         x0 = np.concatenate([np.asarray(config.initial_state, float),
                              [given[p][0] for p in parameters]])
         P0 = np.diag(sig**2)
         frame = getattr(body, "frame", "body_fixed")
-        if parameters and frame != "hill":
-            raise ValueError(f"estimate_parameters {parameters}: only with body.frame 'hill' "
-                             f"(got {frame!r})")
+        if (parameters or config.maneuver_slot) and frame != "hill":
+            raise ValueError(f"estimate_parameters {parameters} / maneuver_slot: only with "
+                             f"body.frame 'hill' (got {frame!r})")
         wrong = sorted(set(self.sensors) - set(FRAME_SENSORS.get(frame, ())))
         if wrong:
             raise ValueError(f"sensors {wrong} cannot be used with body.frame {frame!r}; "
@@ -270,6 +294,10 @@ class FrameNavigator:
                                      body_radius_m=body.mean_radius_m,
                                      kinds=tuple(SENSOR_KINDS[s] for s in self.sensors),
                                      parameters=parameters, body_mu_m3s2=body.gm,
+                                     maneuver_slot=config.maneuver_slot,
+                                     unmetered_burn_sigma_m_s=config.unmetered_burn_sigma_m_s,
+                                     smoother_iterations=config.smoother_iterations,
+                                     smoother_rtol=config.smoother_rtol,
                                      **config.estimator_options())
         elif config.gravity_model != "body":
             raise ValueError(f"gravity_model {config.gravity_model!r}: only 'body' in the "

@@ -58,6 +58,7 @@ class Measurement(NamedTuple):
     value: object
     sigma: Optional[float] = None
     boresight: Optional[np.ndarray] = None
+    label: str = ""     # why it was taken, e.g. a requested image's "tau-2dt" ("" = routine)
 
 
 def gate_threshold(gate_sigma, dof):

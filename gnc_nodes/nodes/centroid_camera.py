@@ -11,7 +11,8 @@ fits in (:func:`gnc_nodes.models.centroid_camera.choose_camera`). With ``image_r
 ``guidance/image_request`` (Takahashi 2022 §6.1.2: τ − 2δt, τ − δt, τ + δt around each
 burn), each in the frame whose interval (t_start, t_end] holds its time; the request of frame
 k+1 is sent with guidance's command in frame k, so it is a lockstep input (deterministic).
-The physics is
+A requested image carries the request's ``label`` (nav_filter runs its design smoother at
+"tau-2dt"); grid images have an empty label. The physics is
 :class:`gnc_nodes.models.centroid_camera.CentroidCameraModel`. Needs ``body.frame: hill``.
 See docs/nodes.md.
 """
@@ -60,7 +61,7 @@ class CentroidCamera(LockstepNode):
         self.pub = self.counted_publisher(CentroidObservationArray,
                                           "centroid_camera/observations")
         self.add_input("segment", TrajectorySegment, f"/{self.spacecraft}/truth/segment")
-        self.requested: list[float] = []      # requested image times not yet taken [s]
+        self.requested: dict[float, str] = {}  # requested image time [s] -> its label, not yet taken
         if self.get_parameter("image_requests").value:
             self.add_input("requests", ImageRequest, "guidance/image_request",
                            required_from_frame=1)
@@ -79,12 +80,14 @@ class CentroidCamera(LockstepNode):
         n0 = tick.t_start_s * rate
         if tick.frame == 0 and abs(n0 - round(n0)) < 1e-9:
             times = np.array([tick.t_start_s])     # the epoch: as feature_camera
-        times = np.union1d(times, self._requested_in(tick, inputs.get("requests")))
+        requested = self._requested_in(tick, inputs.get("requests"))
+        times = np.union1d(times, np.fromiter(requested, float, len(requested)))
         r = _positions(inputs["segment"], times) if times.size else np.empty((0, 3))
         if times.size and len(self.models) > 1:
             self.model = self._camera_for(float(np.linalg.norm(r[0])))
         out.fov_rad = float(self.model.camera.fov_rad)
-        out.samples = [self._sample(t, rk) for t, rk in zip(times.tolist(), r)]
+        out.samples = [self._sample(t, rk, requested.get(t, ""))
+                       for t, rk in zip(times.tolist(), r)]
         self.pub.publish(out)
 
     def _camera_for(self, range_m: float) -> CentroidCameraModel:
@@ -94,20 +97,23 @@ class CentroidCamera(LockstepNode):
         cam = choose_camera(range_m, self.model.radius_m, [m.camera for m in self.models])
         return next((m for m in self.models if m.camera is cam), self.models[-1])
 
-    def _requested_in(self, tick, request) -> np.ndarray:
-        """Requested times in (t_start, t_end] of this frame (ns-rounded as the grid); times
-        already past are dropped (a request is always for a later frame)."""
+    def _requested_in(self, tick, request) -> dict[float, str]:
+        """Requested times in (t_start, t_end] of this frame (ns-rounded as the grid) with their
+        labels; times already past are dropped (a request is always for a later frame)."""
         if request is not None:
-            self.requested.extend(float(t) for t in request.times_s)
-        take = [t for t in self.requested if tick.t_start_s < t <= tick.t_end_s]
-        self.requested = [t for t in self.requested if t > tick.t_end_s]
-        return np.round(np.asarray(take, float) * 1e9) / 1e9
+            labels = list(request.labels) + [""] * (len(request.times_s) - len(request.labels))
+            self.requested.update((float(t), str(lab)) for t, lab in zip(request.times_s, labels))
+        take = {round(t * 1e9) / 1e9: lab for t, lab in self.requested.items()
+                if tick.t_start_s < t <= tick.t_end_s}
+        self.requested = {t: lab for t, lab in self.requested.items() if t > tick.t_end_s}
+        return take
 
-    def _sample(self, t: float, r) -> CentroidObservation:
+    def _sample(self, t: float, r, label: str = "") -> CentroidObservation:
         s = CentroidObservation()
         stamp_from_seconds(s.header.stamp, t)
         s.header.frame_id = self.frame_id
         s.time_s = t
+        s.label = label
         x = np.concatenate([np.asarray(r, float), np.zeros(3)])
         true = self.model.h(x)
         measured = self.model.simulate(x, self.rng)   # NaN when the body overfills the FOV

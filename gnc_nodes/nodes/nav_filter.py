@@ -52,6 +52,7 @@ class NavFilter(LockstepNode):
             values[name] = self.get_parameter(name).value
         self.navigator = FrameNavigator(NavigatorConfig.from_parameters(values), body)
         self.pub = self.counted_publisher(NavEstimate, "nav/estimate")
+        self._smoother_runs_logged = 0
         for name in self.navigator.sensors:
             msg_type, topic = SENSOR_TOPICS[name]
             self.add_input(name, msg_type, topic)
@@ -61,6 +62,17 @@ class NavFilter(LockstepNode):
         est = self.navigator.process_frame(tick.frame, tick.t_start_s, tick.t_end_s,
                                            inputs.get("command"), inputs)
         self.pub.publish(self._estimate_msg(est))
+        runs = getattr(self.navigator.filter, "smoother_runs", ())
+        for run in runs[self._smoother_runs_logged:]:
+            if run["skipped"]:
+                self.get_logger().warning(f"design smoother at t = {run['t']:.0f} s skipped: "
+                                          f"{run['skipped']}")
+            else:
+                self.get_logger().info(
+                    f"design smoother at t = {run['t']:.0f} s: {run['observations']} images, "
+                    f"{run['iterations']} iterations, residual RMS {run['rms']:.3f}"
+                    + ("" if run["converged"] else " (not converged)"))
+        self._smoother_runs_logged = len(runs)
 
     def _estimate_msg(self, est: FrameEstimate) -> NavEstimate:
         msg = NavEstimate()

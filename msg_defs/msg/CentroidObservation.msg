@@ -12,3 +12,4 @@ geometry_msgs/Vector3 true_direction  # error-free -r_hat (truth side, for resid
 float64 true_apparent_size          # [rad] error-free R / r
 float64 sigma_theta                 # [rad] 1-sigma of each tangent-plane angle of direction and of apparent_size
 float64 body_radius                 # [m] the body radius R the size refers to
+string label                        # why it was taken: "" on the regular grid, else the request's label (e.g. "tau-2dt")
