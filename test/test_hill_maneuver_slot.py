@@ -198,6 +198,19 @@ def test_unmetered_burn_is_flown_from_the_command(bennu):
             assert np.all(np.abs(err) <= 3 * np.sqrt(np.diag(est.P))[:6])
 
 
+def test_burn_time_outlier_is_gated_and_the_burn_flown_from_the_command(bennu):
+    """A reading whose burn time lies 20 σ_τ outside the metered burn window (a corrupted τ)
+    is rejected by the gate (5σ + half the burn) and counted; the commanded burn enters the
+    slot instead, so the state stays within 3σ of the truth."""
+    rng = np.random.default_rng(8)
+    frames = _arc(bennu, rng, 6, tau_error_s=1200.0)
+    nav = _navigator(bennu, rng, maneuver_slot=True)
+    ests = _fly(nav, frames)
+    assert nav.counts()["delta_v"] == (0, 1, 0) and nav.filter.unmetered_burns == 1
+    for est, frame in zip(ests, frames):
+        assert np.all(np.abs(est.x[:6] - frame[4]) <= 3 * np.sqrt(np.diag(est.P))[:6])
+
+
 def test_reading_of_a_burn_from_an_earlier_frame_is_stale(bennu):
     """A reading whose burn began before the frame (already in the slot from the command) is
     rejected as stale, so the burn is not applied twice."""

@@ -313,6 +313,7 @@ class HillFilter(LibraryFilter):
         self.accel_sigma = math.sqrt(float(accel_noise_psd))
         self.range_sigma = float(range_sigma)
         self.angle_sigma = float(angle_sigma)
+        self.gate_sigma = float(gate_sigma)
         self.gate_probability = gate_probability(gate_sigma)
         self._t = float(t0)
         self.frame = (self._t, self._t)
@@ -445,8 +446,9 @@ class HillFilter(LibraryFilter):
 
     def _slot_entries(self, measurements):
         """Slot mode: [(insertion time, Measurement | None, Burn | None, reason)] for the
-        frame's ΔV readings (reason "ok", "invalid" or "stale": a burn that began before this
-        frame, already in the slot) and for the commanded burns no valid reading covers."""
+        frame's ΔV readings (reason "ok", "invalid", "stale": a burn that began before this
+        frame, already in the slot, or "gated": a burn time more than ``gate_sigma`` σ_τ outside
+        the metered burn window) and for the commanded burns no accepted reading covers."""
         entries, covered = [], set()
         for m in measurements:
             if m.sensor != DELTA_V:
@@ -459,6 +461,9 @@ class HillFilter(LibraryFilter):
                 continue
             if v[3] < self.frame[0] - 1e-6:
                 entries.append((float(m.t), m, None, "stale"))
+                continue
+            if abs(v[5] - (v[3] + 0.5 * v[4])) > self.gate_sigma * v[6] + 0.5 * v[4]:
+                entries.append((float(m.t), m, None, "gated"))   # τ far outside the burn
                 continue
             for i, b in enumerate(self.commanded_burns):
                 if v[3] < b.end_s and b.start_s < v[3] + v[4]:
@@ -603,6 +608,10 @@ class HillFilter(LibraryFilter):
                 self.insert_burn(t, burn.acc * burn.duration_s,
                                  burn.start_s + 0.5 * burn.duration_s,
                                  self.unmetered_burn_sigma, SIGMA_TAU_S)
+                continue
+            if reason == "gated":
+                self.stats.gated[DELTA_V] += 1
+                out.append((m, UpdateResult(False, np.nan, 3, "gated")))
                 continue
             if reason != "ok":
                 out.append((m, self._reject(DELTA_V, 3, reason)))
