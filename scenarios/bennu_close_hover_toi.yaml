@@ -19,14 +19,15 @@
 # completes the table, mean total delta-v 2.759 m/s (Fig. 6.15). Not in CI (~15-20 min of wall
 # time): gnc run this file. The offline Monte Carlo of the same check is
 # gnc reproduce bennu-campaign --case e2.
-# Measured (seed 6, gnc run, 923 s wall for 162 days, 15,000x real time): table completed, 77
-# burns (the table's 77): 76 on their primary event, 1 on the S_transfer backup surface, no
-# contingency; every dV-meter reading inserted; total dV 2.575 m/s (truth; -6.7 % of 2.759,
-# inside the ±10 %); position error RMS 123 m, 95.7 % inside 3 sigma; TOI at day 149.5, then
-# 1.31-1.52 km from the centre for the last 12.5 days. Final estimates: R 244.0 m (truth 244.8,
-# 1 sigma 0.25 m); C_SRP 1.021 (1 sigma 0.14 %: the box-wing truth is ~1-2 % stronger off the
-# x-axis, the thesis's off-axis C_SRP bias); mu 5.125 (truth 5.2, 1 sigma 0.25 %: the point-mass
-# filter absorbs part of the 5x5 field and the SRP bias near 2 km; inside 3 sigma 48 % of the time).
+# Measured (seed 6, gnc run, 1070 s wall for 162 days, 13,000x real time): table completed, 77
+# burns (the table's 77), all on their primary event, no contingency; every dV-meter reading
+# inserted as the (dV, tau) slot's a priori, every burn designed from the iterated smoother;
+# total dV 2.590 m/s (truth; -6.1 % of 2.759, inside the ±10 %); position error RMS 125 m,
+# 95.3 % inside 3 sigma; TOI at day 150.3, then 1.23-1.39 km from the centre for the last
+# 11.7 days. Final estimates: R 243.9 m (truth 244.8, 1 sigma 0.25 m); C_SRP 1.022 (1 sigma
+# 0.14 %: the box-wing truth is ~1-2 % stronger off the x-axis, the thesis's off-axis C_SRP
+# bias); mu 5.117 (truth 5.2, 1 sigma 0.26 %: the point-mass filter absorbs part of the 5x5
+# field and the SRP bias near 2 km; inside 3 sigma 48 % of the time).
 name: bennu_close_hover_toi
 description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF on r, v, C_SRP, R, mu; box-wing truth
 seed: 6
