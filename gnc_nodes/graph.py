@@ -86,9 +86,11 @@ NODE_SPECS: dict[str, NodeSpec] = {
                    ACK_TOPIC: "gnc_msgs/msg/Ack", READY_TOPIC: "gnc_msgs/msg/Ack"},
         subscribes={TICK_TOPIC: "gnc_msgs/msg/Tick",
                     "/{sc}/truth/segment": "gnc_msgs/msg/TrajectorySegment",
-                    "/{sc}/guidance/image_request": "gnc_msgs/msg/ImageRequest"},
+                    "/{sc}/guidance/image_request": "gnc_msgs/msg/ImageRequest",
+                    "/{sc}/nav/estimate": "gnc_msgs/msg/NavEstimate"},
         description="Hill-frame centroid camera: direction to the body centre and apparent "
-                    "size R/r (Takahashi 2022 §5.1), plus the images guidance requests.",
+                    "size R/r (Takahashi 2022 §5.1), plus the images guidance requests; "
+                    "the 6/60 deg switch by the previous frame's estimate.",
     ),
     "dv_meter": NodeSpec(
         executable="dv_meter",

@@ -572,6 +572,12 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                          parameter_sigma=p_sigma.tolist(), initial_parameters=p_init.tolist())
     params["nav_filter"] = {**common, **bp, **nf_params, "initial_state": x_est.tolist(),
                             "start_time_s": s.start_time_s}
+    if "centroid_camera" in params:   # its 6/60 deg switch starts from the onboard estimate
+        est_p = dict(zip(nf_params.get("estimate_parameters", []),
+                         nf_params.get("initial_parameters", [])))
+        params["centroid_camera"].update(
+            initial_range_estimate_m=float(np.linalg.norm(x_est[:3])),
+            initial_radius_estimate_m=float(est_p.get("radius", body.mean_radius_m)))
     gp = g.model_dump(exclude={"waypoints_m", "leg_durations_s", "touchdown_target_m"})
     if g.mode == "command_table":
         gp["command_table"] = str(resolve_command_table(s, base_dir))

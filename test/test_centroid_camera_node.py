@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from conftest import NodeUnderTest, straight_line_segment
-from gnc_msgs.msg import CentroidObservationArray, ImageRequest, Tick, TrajectorySegment
+from gnc_msgs.msg import (CentroidObservationArray, ImageRequest, NavEstimate, Tick,
+                          TrajectorySegment)
 from gnc_nodes import graph
 from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel, angular_sigma_rad
 from gnc_nodes.nodes.lockstep import node_seed
@@ -91,22 +92,32 @@ def test_centroid_camera_refuses_a_body_fixed_body(tmp_path):
 def test_requested_images_and_the_narrow_wide_switch(tmp_path):
     """Guidance's image requests (Takahashi 2022 §6.1.2; notes §6) are lockstep inputs from
     frame 1: a request for t = 700 s sent with frame 1 adds an image between the 600/1200-s
-    grid images. With narrow_fov_deg = 6 and fov_deg = 60 the camera switches per frame at the
-    6° fill limit 19.08 R = 4.69 km (notes §2.1, check A10): 10 and 8 km → 6°; 4 km → 60°,
-    where the body fits (1.73 R = 426 m), so the 1800-s image is valid (σ_θ of IFOV 60°/1000)."""
-    params = {**BODY, **CAMERA, "fov_deg": 60.0, "narrow_fov_deg": 6.0, "image_requests": True}
+    grid images, with the request's label (grid images: empty). With narrow_fov_deg = 6 and
+    fov_deg = 60 the camera switches per frame at the 6° fill limit 19.08 R = 4.69 km (notes
+    §2.1, check A10) by the *onboard* range, not the truth: in frame 0 the given initial
+    estimate (3 km: 60° though the truth is at 10 km), in frame k the nav estimate of frame
+    k − 1 (a lagged input: 10 km → 6°, then 4.5 km → 60°, where at the true 4 km the body fits,
+    1.73 R = 426 m, so the 1800-s image is valid with σ_θ of IFOV 60°/1000)."""
+    params = {**BODY, **CAMERA, "fov_deg": 60.0, "narrow_fov_deg": 6.0, "image_requests": True,
+              "initial_range_estimate_m": 3000.0, "initial_radius_estimate_m": RADIUS}
     with _camera(tmp_path, params) as cam:
         got = cam.subscribe(CentroidObservationArray, "/sc1/centroid_camera/observations")
         pub_tick = cam.publisher(Tick, graph.TICK_TOPIC)
         pub_seg = cam.publisher(TrajectorySegment, "/sc1/truth/segment")
         pub_req = cam.publisher(ImageRequest, "/sc1/guidance/image_request")
-        cam.wait_ready(pub_tick, pub_seg, pub_req)
+        pub_est = cam.publisher(NavEstimate, "/sc1/nav/estimate")
+        cam.wait_ready(pub_tick, pub_seg, pub_req, pub_est)
         frames = [(0, 0.0, 0.0), (1, 0.0, 1500.0), (2, 1500.0, 1800.0)]
         requests = {1: [700.0], 2: []}
+        estimates = {0: [-10000.0, 0.0, 0.0], 1: [-4500.0, 0.0, 0.0]}   # end of frames 0, 1
         for k, t0, t1 in frames:
             if k in requests:
                 pub_req.publish(ImageRequest(frame=k, times_s=requests[k],
                                              labels=["tau-2dt"] * len(requests[k])))
+            if k - 1 in estimates:
+                pub_est.publish(NavEstimate(frame=k - 1, state_names=["x", "y", "z", "vx", "vy",
+                                                                      "vz"],
+                                            state=[*estimates[k - 1], 0.0, 0.0, 0.0]))
             pub_seg.publish(straight_line_segment(k, t0, t1, R0, V0))
             pub_tick.publish(Tick(frame=k, t_start_s=t0, t_end_s=t1, final=k == len(frames) - 1))
         cam.spin_until(lambda: len(got) == 3 and len(cam.acks) == 3)
@@ -114,7 +125,8 @@ def test_requested_images_and_the_narrow_wide_switch(tmp_path):
     batches = sorted(got, key=lambda b: b.frame)
     assert [[s.time_s for s in b.samples] for b in batches] == [[0.0], [600.0, 700.0, 1200.0],
                                                                   [1800.0]]
-    assert [round(math.degrees(b.fov_rad), 9) for b in batches] == [6.0, 6.0, 60.0]
+    assert [[s.label for s in b.samples] for b in batches] == [[""], ["", "tau-2dt", ""], [""]]
+    assert [round(math.degrees(b.fov_rad), 9) for b in batches] == [60.0, 6.0, 60.0]
     last = batches[2].samples[0]
     assert last.valid and last.sigma_theta == pytest.approx(
         float(angular_sigma_rad(np.linalg.norm(R0 + V0 * 1800.0), math.radians(60.0) / 1000)),

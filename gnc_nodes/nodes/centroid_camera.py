@@ -7,7 +7,10 @@ CentroidObservationArray: Y1 = −r̂ and Y2 = R/r with σ_θ = IFOV √(1 + (r_
 view (Eq. 5.6) is published with ``valid = false``. R is the body's volume-equivalent mean
 radius (``SmallBody.mean_radius_m``). With ``narrow_fov_deg`` > 0 it carries two cameras
 (narrow_fov_deg and fov_deg, e.g. 6° and 60°) and uses, per frame, the finer one the body
-fits in (:func:`gnc_nodes.models.centroid_camera.choose_camera`). With ``image_requests`` it also takes the images guidance asks for on
+fits in (:func:`gnc_nodes.models.centroid_camera.choose_camera`) by the onboard knowledge:
+the range and radius of the previous frame's ``nav/estimate`` (a lagged lockstep input; in
+frame 0 ``initial_range_estimate_m`` / ``initial_radius_estimate_m``, which the scenario runner
+sets from the filter's initial estimate), as the offline campaign does (check A10). With ``image_requests`` it also takes the images guidance asks for on
 ``guidance/image_request`` (Takahashi 2022 §6.1.2: τ − 2δt, τ − δt, τ + δt around each
 burn), each in the frame whose interval (t_start, t_end] holds its time; the request of frame
 k+1 is sent with guidance's command in frame k, so it is a lockstep input (deterministic).
@@ -23,7 +26,7 @@ import math
 import numpy as np
 
 from gnc_msgs.msg import (CentroidObservation, CentroidObservationArray, ImageRequest,
-                          TrajectorySegment)
+                          NavEstimate, TrajectorySegment)
 from gnc_nodes.models.centroid_camera import Camera, CentroidCameraModel, choose_camera
 from gnc_nodes.nodes.feature_camera import _positions
 from gnc_nodes.nodes.lockstep import LOCKSTEP_QOS, LockstepNode, run_node, stamp_from_seconds
@@ -43,6 +46,10 @@ class CentroidCamera(LockstepNode):
         self.declare_parameter("r_ref_m", 1000.0)
         self.declare_parameter("image_requests", False)   # take guidance's requested images
         self.declare_parameter("narrow_fov_deg", 0.0)     # > 0: 6°/60° switch (narrow, fov_deg)
+        # the onboard range [m] and radius [m] the switch uses in frame 0 (later: the previous
+        # frame's nav estimate); <= 0: the truth range and the body's radius
+        self.declare_parameter("initial_range_estimate_m", 0.0)
+        self.declare_parameter("initial_radius_estimate_m", 0.0)
         self.interval_s = float(self.get_parameter("image_interval_s").value)
         fov_deg = float(self.get_parameter("fov_deg").value)
         pixels = int(self.get_parameter("pixels").value)
@@ -68,6 +75,13 @@ class CentroidCamera(LockstepNode):
         else:   # the graph's wiring is static (graph.NODE_SPECS): subscribed, requests unused
             self.create_subscription(ImageRequest, "guidance/image_request", lambda _m: None,
                                      LOCKSTEP_QOS)
+        self.onboard_range_m = float(self.get_parameter("initial_range_estimate_m").value)
+        r0 = float(self.get_parameter("initial_radius_estimate_m").value)
+        self.onboard_radius_m = r0 if r0 > 0 else float(body.mean_radius_m)
+        if len(self.models) > 1:    # the switch is onboard: the previous frame's estimate
+            self.add_input("estimate", NavEstimate, "nav/estimate", required_from_frame=1, lag=1)
+        else:
+            self.create_subscription(NavEstimate, "nav/estimate", lambda _m: None, LOCKSTEP_QOS)
 
     def on_frame(self, tick, inputs) -> None:
         out = CentroidObservationArray()
@@ -84,17 +98,33 @@ class CentroidCamera(LockstepNode):
         times = np.union1d(times, np.fromiter(requested, float, len(requested)))
         r = _positions(inputs["segment"], times) if times.size else np.empty((0, 3))
         if times.size and len(self.models) > 1:
-            self.model = self._camera_for(float(np.linalg.norm(r[0])))
+            self._read_estimate(inputs.get("estimate"))
+            self.model = self._camera_for(self.onboard_range_m if self.onboard_range_m > 0
+                                          else float(np.linalg.norm(r[0])))
         out.fov_rad = float(self.model.camera.fov_rad)
         out.samples = [self._sample(t, rk, requested.get(t, ""))
                        for t, rk in zip(times.tolist(), r)]
         self.pub.publish(out)
 
+    def _read_estimate(self, est) -> None:
+        """Onboard range |r̂| and radius R̂ [m] from the previous frame's NavEstimate (the
+        radius state if estimated, else the body's known radius)."""
+        if est is None:
+            return
+        state = np.frombuffer(est.state, dtype=np.float64)
+        names = list(est.state_names) or ["x", "y", "z"]
+        r = state[[names.index(k) for k in ("x", "y", "z")]]
+        if np.all(np.isfinite(r)):
+            self.onboard_range_m = float(np.linalg.norm(r))
+        if "radius" in names and math.isfinite(state[names.index("radius")]):
+            self.onboard_radius_m = max(float(state[names.index("radius")]), 0.0)
+
     def _camera_for(self, range_m: float) -> CentroidCameraModel:
-        """6°/60° switch (§5.1, Hayabusa2 style; notes §2.1): the finest-IFOV camera the body
-        fits in at the frame's first image (narrow beyond 19.08 R for 6°), kept for the frame;
-        the wide one if neither fits (its images are then flagged invalid)."""
-        cam = choose_camera(range_m, self.model.radius_m, [m.camera for m in self.models])
+        """6°/60° switch (§5.1, Hayabusa2 style; notes §2.1), an onboard decision: the
+        finest-IFOV camera the body fits in by the onboard range and radius (narrow beyond
+        19.08 R for 6°), kept for the frame; the wide one if neither fits (an image in which
+        the body in truth overfills the field is flagged invalid)."""
+        cam = choose_camera(range_m, self.onboard_radius_m, [m.camera for m in self.models])
         return next((m for m in self.models if m.camera is cam), self.models[-1])
 
     def _requested_in(self, tick, request) -> dict[float, str]:

@@ -213,12 +213,19 @@ class LockstepNode(GncNode):
         self._ack_pub = self.counted_publisher(Ack, graph.ACK_TOPIC)
         self.create_subscription(Tick, graph.TICK_TOPIC, self._on_tick, LOCKSTEP_QOS)
 
-    def add_input(self, key: str, msg_type, topic: str, required_from_frame: int = 0) -> None:
-        """Subscribe to a per-frame input; each message must carry a ``frame`` field."""
+    def add_input(self, key: str, msg_type, topic: str, required_from_frame: int = 0,
+                  lag: int = 0) -> None:
+        """Subscribe to a per-frame input; each message must carry a ``frame`` field.
+
+        lag: frame k takes the message of frame k − lag (1: e.g. the previous frame's
+        estimate, which an upstream node of the current frame may use without a cycle);
+        required_from_frame should then be at least lag."""
+        if lag < 0 or required_from_frame < lag:
+            raise ValueError(f"input {key!r}: need 0 <= lag <= required_from_frame")
         self._inputs[key] = required_from_frame
 
         def callback(msg, key=key):
-            self._buffers[key][msg.frame] = msg
+            self._buffers[key][msg.frame + lag] = msg
             self._try_process()
 
         self.create_subscription(msg_type, topic, callback, LOCKSTEP_QOS)
