@@ -598,6 +598,13 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                           "startup_timeout_s": 90.0,
                           "topics": [f"{k}|{v}" for k, v in topics.items()],
                           "lockstep_nodes": lockstep}
+    # A frame may take a node long (a TPBVP continuation, a design smoother): the others wait
+    # for the next tick longer than the clock master waits for that node's acknowledgement,
+    # so that the master's report (which names the slow node) comes first.
+    tick_timeout = s.nodes.truth_sim.ack_timeout_s + 60.0
+    for name in names:
+        if name != "truth_sim" and graph.NODE_SPECS[name].lockstep:
+            params[name]["tick_timeout_s"] = tick_timeout
     info = {"scenario": s.name, "seed": s.seed, "duration_s": s.duration_s,
             "frame_length_s": s.frame_length_s, "hover_point_m": r0.tolist(),
             "gm": body.gm, "spin_rate": body.spin_rate, "body_model": body.model,

@@ -213,3 +213,15 @@ def test_command_table_scenario_rules(tmp_path, edit, message):
     edit(data)
     with pytest.raises(ScenarioError, match=message):
         load_scenario(_write(tmp_path, data))
+
+
+def test_nodes_wait_for_a_tick_longer_than_the_master_waits_for_an_ack():
+    """A slow frame (a TPBVP continuation, a design smoother) must be reported by truth_sim,
+    which names the node it waits for: every other lockstep node's tick timeout is the
+    master's ack timeout + 60 s; the recorder (not lockstep) and truth_sim get none."""
+    s, base = load_scenario(SCENARIOS / "hover_demo.yaml", ["truth_sim.ack_timeout_s=300"])
+    params = expand(s, base).node_params
+    assert params["truth_sim"]["ack_timeout_s"] == 300.0
+    assert "tick_timeout_s" not in params["truth_sim"] and "tick_timeout_s" not in params["recorder"]
+    others = [n for n in params if n not in ("truth_sim", "recorder")]
+    assert others and all(params[n]["tick_timeout_s"] == 360.0 for n in others)
