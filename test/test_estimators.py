@@ -423,6 +423,50 @@ def test_iterated_smoother_converges_on_nonlinear_problem():
     assert np.linalg.norm(res.x_epoch[:3] - X6[:3]) < 10.0
 
 
+def test_iterated_smoother_extended_first_pass_from_a_far_a_priori():
+    """T notes §3.3 (IKF) and §5.5 (E1: μ observable only near 10 km): a 4-day arc at 10 km
+    from Bennu (the onboard 13-state model, centroid images every 6 h, narrow camera), a priori
+    μ 12 m³/s² (2.1σ) high, so the a priori trajectory ends 5.5 km from the truth. The thesis's
+    fixed-reference start diverges (whitened post-fit RMS > 10 in each of 3 iterations: E1
+    seed 128 on day 34 of the campaign, whose last iterate replaced a good filter); the
+    extended first pass converges within 6 iterations, RMS < 1.5, the end state inside 3σ
+    in position and μ."""
+    from gnc_nodes.estimation.parameter_state import (ParameterStateDynamics, pack_state,
+                                                      process_noise)
+    from gnc_nodes.models.centroid_camera import NARROW_CAMERA, CentroidCameraModel
+    from gnc_nodes.models.hill import MU_SUN_IAU_M3S2, SolarTide
+    from gnc_nodes.models.small_bodies import BENNU
+    dyn = ParameterStateDynamics(BENNU.orbit(), BENNU.spacecraft.cannonball_accel_1au_m_s2,
+                                 [SolarTide(MU_SUN_IAU_M3S2)])
+    cam = CentroidCameraModel(NARROW_CAMERA, 1000.0)
+    t0, step = 30.01 * 86400.0, 6 * 3600.0
+    x = pack_state([-9844.7, -898.4, 702.4], [-2.849e-2, 4.30e-3, -3.99e-3], 1.0,
+                   BENNU.mean_radius_m, BENNU.mu_m3s2)
+    rng = np.random.default_rng(1)
+    obs = []
+    for k in range(16):
+        x = dyn.propagate(x, t0 + k * step, t0 + (k + 1) * step)
+        obs.append(Observation(t0 + (k + 1) * step, cam.simulate(x, rng), cam,
+                               cam.noise_covariance(x)))
+    sig = np.array([50.0] * 3 + [1e-3] * 3 + [6e-3, 1.2, 5.6] + [1e-4] * 3 + [60.0])
+    x0 = pack_state([-9844.7, -898.4, 702.4], [-2.849e-2, 4.30e-3, -3.99e-3], 1.0,
+                    BENNU.mean_radius_m, BENNU.mu_m3s2 + 12.0)
+    x0[9:] = [0.0, 0.0, 0.0, t0 - 86400.0]
+    q = lambda a, b: process_noise(b - a, 1e-8)  # noqa: E731
+    kw = dict(Q=q, rtol=1e-4)
+    assert np.linalg.norm(dyn.propagate(x0, t0, obs[-1].t)[:3] - x[:3]) > 5000.0
+    plain = iterated_smoother(dyn, x0, np.diag(sig ** 2), t0, obs, max_iterations=3, **kw)
+    assert not plain.converged and min(plain.residual_rms) > 10.0, plain.residual_rms
+    res = iterated_smoother(dyn, x0, np.diag(sig ** 2), t0, obs, max_iterations=6,
+                            first_pass="extended", **kw)
+    assert res.converged and res.residual_rms[-1] < 1.5, res.residual_rms
+    err = res.x_smoothed[-1] - x
+    sd = np.sqrt(np.diag(res.P_smoothed[-1]))
+    assert np.all(np.abs(err[[0, 1, 2, 8]]) <= 3.0 * sd[[0, 1, 2, 8]]), (err, sd)
+    with pytest.raises(ValueError):
+        iterated_smoother(dyn, x0, np.diag(sig ** 2), t0, obs, first_pass="batch")
+
+
 # ------------------------------------------------------------------------------- gating
 @pytest.mark.parametrize("name", ["ekf", "ukf", "ehf", "uhf", "srif"])
 def test_gating_outlier_and_nan(name):

@@ -9,6 +9,16 @@ post-fit residuals stops changing. The a priori (x0, P0) is kept fixed across it
 so with no process noise the converged epoch state is the batch least-squares solution
 (notes §3.3).
 
+First reference (``first_pass``): the thesis iterates from the arc's a priori ("fixed", the
+default). When that a priori is far off (a μ error of a few σ propagated over a multi-day arc:
+kilometres at 10 km from Bennu, where the centroid direction is no longer linear in the
+error), the first linearised pass fits the arc about a wrong trajectory and the plain
+Gauss-Newton iteration can diverge. ``first_pass="extended"`` makes the first iteration an
+extended pass instead: each step's reference is the propagated *filtered* state of the step
+before (the EKF's re-linearisation, §3.3: "re-linearizes after every update"), then RTS; the
+later iterations are the fixed-reference ones from that smoothed epoch. It changes only the
+starting point: the a priori is the same, so a converged result is the same solution.
+
 Times in s; units and frames are the models'.
 """
 from __future__ import annotations
@@ -83,15 +93,19 @@ def rts_smooth(x_filt, P_filt, x_pred, P_pred, Phis):
 def iterated_smoother(dynamics, x0, P0, t0: float, observations: Sequence[Observation],
                       Q: Callable[[float, float], np.ndarray] | np.ndarray | None = None,
                       max_iterations: int = 10, rtol: float = 1e-6, atol: float = 1e-12,
-                      x_ref0=None) -> SmootherResult:
+                      x_ref0=None, first_pass: str = "fixed") -> SmootherResult:
     """Iterated linearised forward Kalman pass + RTS backward pass over one arc.
 
     dynamics: :class:`~gnc_nodes.estimation.models.DynamicsModel`; x0 (n,), P0 (n, n): a
     priori epoch state and covariance at t0; observations sorted by time (t >= t0).
     Q: process noise per step, an (n, n) matrix or ``Q(t_prev, t) -> (n, n)``; None = none.
-    x_ref0: first epoch reference (default x0). Stops when
+    x_ref0: first epoch reference (default x0). first_pass: "fixed" (the first iteration is
+    linearised about the trajectory propagated from x_ref0) or "extended" (about the
+    propagated filtered state of each previous step; module docstring). Stops when
     |rms_i - rms_{i-1}| <= rtol rms_{i-1} + atol, after at most max_iterations.
     """
+    if first_pass not in ("fixed", "extended"):
+        raise ValueError(f"first_pass must be 'fixed' or 'extended', not {first_pass!r}")
     x0 = np.array(x0, float)
     n = x0.shape[0]
     P0 = as_covariance(P0, n, "P0")
@@ -111,12 +125,15 @@ def iterated_smoother(dynamics, x0, P0, t0: float, observations: Sequence[Observ
     rms_history, converged, it = [], False, 0
     result = None
     for it in range(1, max_iterations + 1):
-        # Reference trajectory and STMs from the epoch reference.
+        # Reference and STMs: the trajectory from the epoch reference, or (extended first
+        # pass) step by step from the filtered state, built inside the forward pass.
+        extended = it == 1 and first_pass == "extended"
         X_ref = np.empty((N + 1, n))
         Phis = np.empty((N + 1, n, n))
         X_ref[0], Phis[0] = x_ref_epoch, np.eye(n)
-        for k in range(1, N + 1):
-            X_ref[k], Phis[k] = dynamics.propagate_stm(X_ref[k - 1], times[k - 1], times[k])
+        if not extended:
+            for k in range(1, N + 1):
+                X_ref[k], Phis[k] = dynamics.propagate_stm(X_ref[k - 1], times[k - 1], times[k])
         # Forward linearised Kalman pass on deviations dx = x - X_ref.
         dx_f = np.empty((N + 1, n))
         P_f = np.empty((N + 1, n, n))
@@ -126,7 +143,12 @@ def iterated_smoother(dynamics, x0, P0, t0: float, observations: Sequence[Observ
         dx_p[0], P_p[0] = dx_f[0], P0
         for k in range(1, N + 1):
             o = obs[k - 1]
-            dx_p[k] = Phis[k] @ dx_f[k - 1]
+            if extended:        # reference = the propagated filtered state: zero deviation
+                X_ref[k], Phis[k] = dynamics.propagate_stm(X_ref[k - 1] + dx_f[k - 1],
+                                                           times[k - 1], times[k])
+                dx_p[k] = 0.0
+            else:
+                dx_p[k] = Phis[k] @ dx_f[k - 1]
             P_pk = Phis[k] @ P_f[k - 1] @ Phis[k].T + q_of(times[k - 1], times[k])
             P_p[k] = 0.5 * (P_pk + P_pk.T)
             H = np.atleast_2d(np.asarray(o.model.jacobian(X_ref[k]), float))
