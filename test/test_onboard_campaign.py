@@ -129,6 +129,27 @@ def test_e1_delta_v_aided_ranging_at_the_first_burn(e1_first_burns):
     assert res.param_sigmas[-1, 2] > 4.9
 
 
+def test_unconverged_smoother_leaves_the_filter_alone(dynamics):
+    """T notes §3.3: the IKF iterates "until the RMS of post-fit residuals converges"; one
+    that has not converged gives no solution, and the filter keeps its own estimate (E1 seed
+    128, day 34: a diverged smoother's last iterate, 9.9 km off with σ 23 m, had replaced a
+    filter 16 m off). With one smoother iteration allowed (never converged: convergence needs
+    two), E1 to the first burn's τ + δt is exactly the EKF-design run: same commanded ΔV, same
+    estimates at every image."""
+    truth, onboard = dynamics
+    runs = {}
+    for design, iters in (("smoother", 1), ("ekf", 6)):
+        cfg = bc.e1_config(truth, onboard, seed=4, days=5.03)
+        cfg.design, cfg.smoother_iterations = design, iters
+        runs[design] = run_campaign(cfg)
+    one, ekf = runs["smoother"], runs["ekf"]
+    assert one.smoother_converged == [False] and one.summary()["smoother_unconverged"] == 1
+    assert len(one.burns) == len(ekf.burns) == 1
+    np.testing.assert_array_equal(one.burns[0].dv_commanded_m_s, ekf.burns[0].dv_commanded_m_s)
+    np.testing.assert_array_equal(one.position_error_m, ekf.position_error_m)
+    np.testing.assert_array_equal(one.param_errors, ekf.param_errors)
+
+
 def test_toi_rows_insert_into_a_bounded_terminator_orbit(dynamics):
     """Tab. 6.5 rows 18-19 in isolation: from rest at r7 = [0, 0, 2] km, a correction burn
     re-targeted on the terminator-orbit insertion point (designed on board by Algorithm 2

@@ -20,7 +20,17 @@ Carlo campaigns of 50-160 days are affordable. One run:
   slot (:func:`~gnc_nodes.estimation.parameter_state.insert_maneuver`), not as a measurement.
   ``design="smoother"``: each burn is designed from the iterated smoother of the arc since the
   previous burn (the thesis's IKF, §3.3) and the EKF restarts from that solution, as in
-  :mod:`gnc_nodes.experiments.tco_hover` (where the reason is measured).
+  :mod:`gnc_nodes.experiments.tco_hover` (where the reason is measured). The smoother's first
+  pass is the extended one (``smoother_first_pass``; :mod:`gnc_nodes.estimation.smoother`):
+  the arc's a priori is the filter at the previous τ − δt, and on a multi-day arc at 10 km a
+  μ still a few σ off there (μ becomes observable only near 10 km, notes §5.5) puts the
+  a priori trajectory kilometres from the truth; linearised about it, the fixed-reference
+  iteration diverged (E1 seed 128, day 34.1: post-fit RMS 788 → 269 → 70 → 259 → 352 → 881
+  from a priori 7.8 km off at the arc's end; its last iterate, 9.9 km off with σ 23 m, R and μ
+  wrong by −75 % and ×18, replaced a filter 16 m off with σ 31 m, and the run never recovered).
+  An IKF that has not converged in ``smoother_iterations`` gives no solution (§3.3: "iterate
+  until the RMS of post-fit residuals converges"): the filter then keeps its own estimate and
+  the burn is designed from it (``CampaignResult.smoother_converged``).
 * **guidance**: a :class:`~gnc_nodes.flight.command_table.CommandTableExecutor` walks the
   command table on the estimate: after each image it predicts the next event (− → + surface
   crossing, time trigger, backup surface or contingency) on the filter model at the current
@@ -109,6 +119,7 @@ class CampaignConfig:
     design: str = "smoother"
     smoother_iterations: int = 6
     smoother_rtol: float = 1e-4
+    smoother_first_pass: str = "extended"       # "fixed": the thesis's plain IKF start
     horizon_s: float = 4 * DAY_S
     sample_step_s: float = 3 * 3600.0
     repredict_interval_s: float = 12 * 3600.0
@@ -163,6 +174,7 @@ class CampaignResult:
     wall_s: float = 0.0
     toi_radius_range_m: tuple = (float("nan"), float("nan"))
     smoother_iterations: list = None    # iterations of each design's smoother
+    smoother_converged: list = None     # did it converge (else the EKF's estimate was kept)
 
     @property
     def total_dv_m_s(self) -> float:
@@ -193,6 +205,7 @@ class CampaignResult:
             "nees_mean": float(np.mean(self.nees)),
             "inside_3sigma_position": float(np.mean(np.abs(self.position_error_m)
                                                     <= 3.0 * self.position_sigma_m)),
+            "smoother_unconverged": sum(not c for c in (self.smoother_converged or [])),
             "toi_radius_min_m": self.toi_radius_range_m[0],
             "toi_radius_max_m": self.toi_radius_range_m[1],
             "wall_s": self.wall_s,
@@ -215,6 +228,9 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
     wall0 = time.perf_counter()
     if config.design not in ("smoother", "ekf"):
         raise ValueError(f"design must be 'smoother' or 'ekf', not {config.design!r}")
+    if config.smoother_first_pass not in ("fixed", "extended"):
+        raise ValueError("smoother_first_pass must be 'fixed' or 'extended', not "
+                         f"{config.smoother_first_pass!r}")
     table = _load_table(config.table)
     rng = np.random.default_rng(config.seed)
     dyn = config.filter_dynamics
@@ -301,7 +317,7 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
     filter_burn_pending = False                   # slot to insert before crossing τ
     burns: list[BurnRecord] = []
     failure, t_table_done = "", None
-    toi_time, radii_after_toi, iterations = None, [], []
+    toi_time, radii_after_toi, iterations, converged = None, [], [], []
 
     def schedule(t, role):
         nonlocal order
@@ -352,9 +368,12 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
             if config.design == "smoother":
                 res = iterated_smoother(dyn, arc_x, arc_P, arc_epoch, arc_obs, Q=q_of,
                                         max_iterations=config.smoother_iterations,
-                                        rtol=config.smoother_rtol)
-                ekf.x, ekf.P = res.x_smoothed[-1].copy(), res.P_smoothed[-1].copy()
+                                        rtol=config.smoother_rtol,
+                                        first_pass=config.smoother_first_pass)
+                if res.converged:            # else no IKF solution: keep the EKF's
+                    ekf.x, ekf.P = res.x_smoothed[-1].copy(), res.P_smoothed[-1].copy()
                 iterations.append(res.iterations)
+                converged.append(res.converged)
             tau = locked.time_s
             x_tau = dyn.propagate(ekf.x, t, tau)
             executor.dynamics = dyn.hill_dynamics(ekf.x)
@@ -424,4 +443,5 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
         param_errors=np.array(rec["pa"]), param_sigmas=np.array(rec["pp"]),
         nees=np.array(rec["nees"]), camera_fov_rad=np.array(rec["fov"]),
         wall_s=time.perf_counter() - wall0,
-        toi_radius_range_m=toi_range, smoother_iterations=iterations)
+        toi_radius_range_m=toi_range, smoother_iterations=iterations,
+        smoother_converged=converged)
