@@ -230,8 +230,8 @@ def test_design_image_replaces_the_state_by_the_smoother(bennu):
     """smoother_iterations: at the image labelled "tau-2dt" the filter's state becomes the
     last state of the iterated smoother over the arc since the burn (the state just after the
     jump at τ̂ as a priori, and the accepted images; equal to a direct iterated_smoother call on that arc to 1e-9 of
-    σ); the other images do not run it; the smoothed state is inside 3σ of the truth; the
-    configuration needs the slot."""
+    σ; extended first pass); the other images do not run it; the smoothed state is inside 3σ
+    of the truth; the configuration needs the slot."""
     rng = np.random.default_rng(21)
     frames = _arc(bennu, rng, 8, labels={7: DESIGN_IMAGE_LABEL})
     nav = _navigator(bennu, rng, maneuver_slot=True, smoother_iterations=6)
@@ -247,9 +247,29 @@ def test_design_image_replaces_the_state_by_the_smoother(bennu):
     assert len(f.smoother_runs) == 1 and run["observations"] == 7 and run["iterations"] >= 2
     assert run["converged"] and run["skipped"] == ""
     direct = iterated_smoother(f._thrusted(ThrustSchedule()), x0, P0, t0, f._arc[3],
-                               Q=f.process_noise, max_iterations=6, rtol=1e-4)
+                               Q=f.process_noise, max_iterations=6, rtol=1e-4,
+                               first_pass="extended")
     sig = np.sqrt(np.diag(est.P))
     np.testing.assert_allclose(est.x, direct.x_smoothed[-1], rtol=0, atol=1e-9 * sig.min())
     assert np.all(np.abs(est.x[:6] - x_true) <= 3 * sig[:6])
     with pytest.raises(ValueError, match="needs maneuver_slot"):
         _navigator(bennu, rng, smoother_iterations=6)
+
+
+def test_unconverged_smoother_leaves_the_filter_estimate(bennu):
+    """§3.3: the IKF iterates until the post-fit RMS converges; one that has not converged in
+    its iterations (here: 2, with a relative tolerance of 1e-14) gives no solution, and the
+    filter keeps its own state (bit for bit that of a filter without the smoother). One
+    iteration can never converge (two RMS values are compared) and is refused."""
+    frames = _arc(bennu, np.random.default_rng(21), 8, labels={7: DESIGN_IMAGE_LABEL})
+    ests = {}
+    for it in (0, 2):
+        nav = _navigator(bennu, np.random.default_rng(4), maneuver_slot=True,
+                         smoother_iterations=it, smoother_rtol=1e-14)
+        ests[it] = _fly(nav, frames)[-1]
+    run = nav.filter.smoother_runs[0]
+    assert not run["converged"] and run["iterations"] == 2
+    np.testing.assert_array_equal(ests[2].x, ests[0].x)
+    np.testing.assert_array_equal(ests[2].P, ests[0].P)
+    with pytest.raises(ValueError, match="can never converge"):
+        _navigator(bennu, np.random.default_rng(4), maneuver_slot=True, smoother_iterations=1)

@@ -222,6 +222,9 @@ class NavigatorConfig:
             raise ValueError(f"unmetered_burn_sigma_m_s and smoother_rtol must be > 0 and "
                              f"smoother_iterations >= 0; got {self.unmetered_burn_sigma_m_s!r}, "
                              f"{self.smoother_rtol!r}, {self.smoother_iterations!r}")
+        if self.smoother_iterations == 1:
+            raise ValueError("smoother_iterations = 1 can never converge (convergence compares "
+                             "the residual RMS of two iterations): use 0 (off) or >= 2")
         if self.smoother_iterations and not self.maneuver_slot:
             raise ValueError("smoother_iterations > 0 needs maneuver_slot: true (the design "
                              "smoother's arc crosses the last burn, which only the slot models)")

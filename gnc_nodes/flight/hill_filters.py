@@ -61,7 +61,10 @@ filter behind the interface :class:`~gnc_nodes.flight.frame_navigation.FrameNavi
   (its state just after the jump as a priori, and every accepted image) and, when it fuses the image guidance
   requested for the design (label ``"tau-2dt"``), replaces its state by the last smoothed one
   of :func:`~gnc_nodes.estimation.smoother.iterated_smoother` over that arc, as the offline
-  loop (:mod:`gnc_nodes.experiments.onboard_campaign`) does; ``smoother_runs`` records each;
+  loop (:mod:`gnc_nodes.experiments.onboard_campaign`) does: with the extended first pass
+  (the a priori of a multi-day arc can be far from the truth), and only if the iterations
+  converged (§3.3: iterate until the post-fit RMS converges; an unconverged IKF is no
+  solution, and the filter keeps its own estimate); ``smoother_runs`` records each;
 * estimator: any of :func:`gnc_nodes.estimation.make_estimator` ("ekf", "ukf", "ehf", "uhf"),
   χ² innovation gate at the probability of a two-sided ``gate_sigma``-σ interval (as the
   hovering filters), invalid (NaN, non-positive sigma, innovation covariance not positive
@@ -422,9 +425,10 @@ class HillFilter(LibraryFilter):
             arc_dynamics = self._thrusted(ThrustSchedule())
             res = iterated_smoother(arc_dynamics, x0, P0, t0, obs, Q=self.process_noise,
                                     max_iterations=self.smoother_iterations,
-                                    rtol=self.smoother_rtol)
-            self.estimator.x = res.x_smoothed[-1].copy()
-            self.estimator.P = res.P_smoothed[-1].copy()
+                                    rtol=self.smoother_rtol, first_pass="extended")
+            if res.converged:       # an unconverged IKF gives no solution (§3.3): keep ours
+                self.estimator.x = res.x_smoothed[-1].copy()
+                self.estimator.P = res.P_smoothed[-1].copy()
             run.update(iterations=res.iterations, converged=bool(res.converged),
                        rms=float(res.residual_rms[-1]))
         self.smoother_runs.append(run)
