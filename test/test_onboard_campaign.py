@@ -188,3 +188,29 @@ def test_campaign_plots_and_cli(tmp_path, capsys):
     with pytest.raises(SystemExit):
         bc.main(["--shape", str(tmp_path / "missing.obj")])
     assert "Bennu shape model not found" in capsys.readouterr().err
+
+
+def test_e1_home_criterion_allows_a_recovered_overshoot():
+    """E1 (notes §5.5): "every run reaches the home position", with "a few overshoots at the
+    x = −10 km surface (large μ error) recovered by the contingency burn": the criterion is the
+    truth within 1 km of home at each of the last 5 hover burns; the stricter every-hover
+    reading fails on an overshoot of 1.3 km at the second hover burn; a run that does not
+    settle, or flies too few hover burns, fails both."""
+    from types import SimpleNamespace
+    from gnc_nodes.experiments.bennu_campaigns import HOME_M, home_reached
+
+    def result(offsets_m, n_approach=5):
+        burns = [SimpleNamespace(maneuver="approach", time_s=float(i)) for i in range(n_approach)]
+        burns += [SimpleNamespace(maneuver="hover", time_s=100.0 + i) for i in range(len(offsets_m))]
+        images = np.array([b.time_s - 0.5 for b in burns])
+        truth = np.array([HOME_M + [0.0, 0.0, 0.0]] * n_approach
+                         + [HOME_M + [d, 0.0, 0.0] for d in offsets_m])
+        return SimpleNamespace(burns=burns, image_times_s=images, true_position_m=truth,
+                               failure="")
+
+    overshoot = result([5000.0, 1300.0, 300.0, 200.0, 400.0, 150.0, 600.0])
+    assert home_reached(overshoot) and not home_reached(overshoot, every_hover=True)
+    assert home_reached(result([5000.0, 300.0, 200.0, 400.0, 150.0, 600.0]), every_hover=True)
+    late = result([5000.0, 300.0, 200.0, 400.0, 150.0, 1600.0])
+    assert not home_reached(late) and not home_reached(late, every_hover=True)
+    assert not home_reached(result([5000.0, 300.0, 200.0, 400.0]))       # 4 hover burns < 5

@@ -19,9 +19,13 @@ E1 (``bennu_e1_approach.yaml``): r0 = [−500, −1000, 0] km, v0 = [0, 2, 0] m/
 σ_r = 10 km, σ_v = 10 cm/s, σ_CSRP = 0.5, σ_μ = 5 μ, σ_R a [GAP] of the notes, read as 0.5 R
 (the T1 value); 6° camera switching to the 60° one when the body no longer fits; Gates
 σ_c = 1 mm/s; five 5-day approach burns from day 5 (Eq. 6.6), then 2-day hovers at
-x = −10 km; 50 days. Check: every run reaches the home position — here: all five approach
-burns and at least 5 hover burns flown and the truth within ``HOME_TOLERANCE_M`` of
-[−10, 0, 0] km at every hover burn after the first.
+x = −10 km; 50 days. Check: every run reaches the home position, with "a few overshoots at the
+x = −10 km surface (large μ error) recovered by the contingency burn" (notes §5.5) — here: all
+five approach burns and at least 5 hover burns flown and the truth within
+``HOME_TOLERANCE_M`` of [−10, 0, 0] km at each of the last ``settled_hovers`` = 5 hover burns
+(the last 10 days: the run has reached home and stays). The stricter reading, within 1 km at
+every hover burn after the first (an overshoot after the first hover burn counts as a
+failure), is reported beside it (``home_every_hover``).
 
 E2 (``bennu_e2_tab_6_5.yaml``): r0 = [−10.0, 0.144, −0.0764] km, v0 = [−1.08e-2, −1.55e-3,
 −5.39e-5] m/s, Tab. 6.4 prior with the velocity in cm/s (notes [GAP]: 0.141 and 0.2 mm/s, as
@@ -100,15 +104,19 @@ def e2_config(truth, onboard, seed=0, days=175.0, table=None) -> CampaignConfig:
                           cameras=(WIDE_CAMERA,), escape_radius_m=50 * KM)
 
 
-def home_reached(result, n_approach=5, min_hovers=5) -> bool:
-    """E1 success: the approach burns, ≥ min_hovers hover burns, each hover burn after the
-    first with the truth within HOME_TOLERANCE_M of the home position (module docstring)."""
+def home_reached(result, n_approach=5, min_hovers=5, settled_hovers=5,
+                 every_hover=False) -> bool:
+    """E1 success (module docstring): the approach burns and ≥ min_hovers hover burns flown,
+    and the truth within HOME_TOLERANCE_M of home at each of the last ``settled_hovers``
+    hover burns; every_hover: at each hover burn after the first instead (the stricter
+    reading, which counts a recovered overshoot as a failure)."""
     approach = [b for b in result.burns if b.maneuver == "approach"]
     hovers = [b for b in result.burns if b.maneuver == "hover"]
     if result.failure not in ("", "time limit") or len(approach) < n_approach \
             or len(hovers) < min_hovers:
         return False
-    return all(d <= HOME_TOLERANCE_M for d in _true_offsets(result, hovers[1:]))
+    judged = hovers[1:] if every_hover else hovers[-settled_hovers:]
+    return all(d <= HOME_TOLERANCE_M for d in _true_offsets(result, judged))
 
 
 def _true_offsets(result, burns):
@@ -139,6 +147,7 @@ def _run_case(case):
         s["plots"] = [str(p) for p in make_campaign_plots(res, plots_dir, f"{name}_seed{seed}")]
     if name == "e1":
         s["home_reached"] = home_reached(res)
+        s["home_every_hover"] = home_reached(res, every_hover=True)
         hovers = [b for b in res.burns if b.maneuver == "hover"]
         offs = _true_offsets(res, hovers[1:])
         s["home_offset_max_m"] = max(offs) if offs else float("nan")
@@ -159,8 +168,11 @@ def format_results(summaries) -> str:
                         f"{100 * (dv.mean() / THESIS_E2_MEAN_DV_M_S - 1):+.1f} %" if name == "e2" else ""))
         if name == "e1":
             ok = sum(s["home_reached"] for s in runs)
-            lines.append(f"  reached home: {ok}/{len(runs)} (thesis: every run); worst home offset "
-                         f"at a hover burn {max(s['home_offset_max_m'] for s in runs):.0f} m")
+            strict = sum(s.get("home_every_hover", s["home_reached"]) for s in runs)
+            lines.append(f"  reached home (last 5 hover burns within 1 km): {ok}/{len(runs)} "
+                         f"(thesis: every run); within 1 km at every hover burn after the "
+                         f"first: {strict}/{len(runs)}; worst home offset at a hover burn "
+                         f"{max(s['home_offset_max_m'] for s in runs):.0f} m")
         else:
             ok = sum(s["completed"] for s in runs)
             lines.append(f"  completed the table: {ok}/{len(runs)} (thesis: all 1000 runs); "
