@@ -359,8 +359,8 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
         model = choose_model()
         z = model.simulate(true13(x_true), rng)
         R = model.noise_covariance(ekf.x)
-        ekf.update(z, model, R)
-        arc_obs.append(Observation(t, z, model, R))
+        if ekf.update(z, model, R).accepted:   # an invalid image (body overfills) is no datum
+            arc_obs.append(Observation(t, z, model, R))
         record(t, model.camera.fov_rad)
         t_prev = t
 
