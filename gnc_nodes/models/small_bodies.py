@@ -17,17 +17,19 @@ Body orientation (thesis §2.1): R_[BN] = R3(θ̇_p t + θ0) R1(π/2 − δ_p) R
 R_[ON] = R3(ω + F) R1(i) R3(Ω) (the "similar 3-1-3 rotation", notes §1.1), both passive DCMs
 from the J2000 ecliptic frame N; R_[BO] = R_[BN] R_[ON]ᵀ. θ0 = 0 and F(0) = 0 at t = 0
 (:class:`gnc_nodes.models.hill.KeplerOrbit` with zero epoch mean anomaly starts at perihelion).
+The chain lives in :mod:`gnc_nodes.models.orientation` (:class:`PoleOrientation`), shared with
+the node graph's scenario bodies (``body.pole_longitude_deg`` / ``body.pole_latitude_deg``).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
-
-import numpy as np
 
 from gnc_nodes.models.harmonics import BodyFixedGravity, SphericalHarmonicGravity
 from gnc_nodes.models.hill import (AU_M, MU_SUN_IAU_M3S2, AsteroidParameters, HillFrameDynamics,
                                    KeplerOrbit, PointMassGravity, SolarTide)
+from gnc_nodes.models.orientation import PoleOrientation, orbit_dcm
 from gnc_nodes.models.shape import Polyhedron
 from gnc_nodes.models.srp import (REFLECTIVITY_TAKAHASHI, BoxWingSRP, CannonballSRP,
                                   asteroid_pointing_attitude, cannonball_acceleration_1au)
@@ -47,16 +49,6 @@ def sphere_mu(radius_m, density_kg_m3, G=G_CODATA_2018):
 
 def _kepler_period_s(semi_major_axis_m, mu_sun=MU_SUN_IAU_M3S2):
     return 2.0 * math.pi * math.sqrt(semi_major_axis_m**3 / mu_sun)
-
-
-def _r1(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
-
-
-def _r3(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 @dataclass(frozen=True)
@@ -113,34 +105,41 @@ class SmallBodyParameters:
         return self.asteroid.orbit(0.0, mu_sun_m3s2)
 
     def orbit_dcm(self, true_anomaly_rad):
-        """R_[ON] = R3(ω + F) R1(i) R3(Ω): rows x̂ (Sun→asteroid), ŷ, ẑ (orbit normal) in N."""
+        """R_[ON] = R3(ω + F) R1(i) R3(Ω): rows x̂ (Sun→asteroid), ŷ, ẑ (orbit normal) in N
+        (:func:`gnc_nodes.models.orientation.orbit_dcm`)."""
         a = self.asteroid
-        return (_r3(a.argument_of_periapsis_rad + true_anomaly_rad) @ _r1(a.inclination_rad)
-                @ _r3(a.ascending_node_rad))
+        return orbit_dcm(a.ascending_node_rad, a.inclination_rad, a.argument_of_periapsis_rad,
+                         true_anomaly_rad)
+
+    @functools.cached_property
+    def orientation(self) -> PoleOrientation:
+        """The body's :class:`~gnc_nodes.models.orientation.PoleOrientation` (pole, spin rate
+        and phase, orbit elements): the one R_HB(t) that the node graph's scenario bodies
+        with ``body.pole_*_deg`` use too. ValueError without a pole."""
+        if self.pole_longitude_rad is None or self.pole_latitude_rad is None:
+            raise ValueError(f"{self.name}: no pole orientation in this parameter set")
+        a = self.asteroid
+        return PoleOrientation(self.pole_longitude_rad, self.pole_latitude_rad,
+                               a.spin_rate_rad_s, a.ascending_node_rad, a.inclination_rad,
+                               a.argument_of_periapsis_rad, self.spin_angle_at_epoch_rad)
 
     def body_dcm(self, t):
         """R_[BN] = R3(θ̇_p t + θ0) R1(π/2 − δ_p) R3(π/2 + α_p); row 3 is the pole p̂ in N."""
-        if self.pole_longitude_rad is None or self.pole_latitude_rad is None:
-            raise ValueError(f"{self.name}: no pole orientation in this parameter set")
-        spin = self.asteroid.spin_rate_rad_s * t + self.spin_angle_at_epoch_rad
-        return (_r3(spin) @ _r1(0.5 * math.pi - self.pole_latitude_rad)
-                @ _r3(0.5 * math.pi + self.pole_longitude_rad))
+        return self.orientation.body_dcm(t)
 
     def hill_from_body(self, t, orbit_state):
         """R_HB = R_[OB] = R_[ON] R_[BN]ᵀ (3, 3), r_Hill = R_HB r_body, at t [s] and the
         asteroid's :class:`gnc_nodes.models.hill.OrbitState` (its true anomaly F)."""
-        return self.orbit_dcm(orbit_state.true_anomaly_rad) @ self.body_dcm(t).T
+        return self.orientation.hill_from_body(t, orbit_state)
 
     def pole_in_hill(self, t, orbit_state):
         """Spin pole p̂ (3,) in Hill components."""
-        return self.hill_from_body(t, orbit_state)[:, 2]
+        return self.orientation.pole_in_hill(t, orbit_state)
 
     @property
     def obliquity_rad(self):
         """Angle between the pole and the orbit normal (derived, not printed for Ch. 6)."""
-        p = self.body_dcm(0.0)[2]
-        h = self.orbit_dcm(0.0)[2]
-        return math.acos(max(-1.0, min(1.0, float(p @ h))))
+        return self.orientation.obliquity_rad
 
 
 _DEG = math.pi / 180.0
