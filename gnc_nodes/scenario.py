@@ -51,6 +51,14 @@ class BodyConfig(_Strict):
     orbit: str = ""                       # frame hill: a name in gnc_nodes.models.hill.HILL_ORBITS
     srp_accel_1au_m_s2: NonNegative = 0.0  # frame hill: spacecraft SRP acceleration at 1 AU
     harmonic_degree: Annotated[int, Field(ge=1, le=12)] = 4  # frame hill, polyhedron: SH degree
+    # frame hill, polyhedron: the real spin pole (J2000 ecliptic longitude / latitude, both or
+    # neither) and the spin angle at t = 0; without them the body spins about Hill +z
+    pole_longitude_deg: Optional[Annotated[float, Field(ge=-360.0, le=360.0,
+                                                         allow_inf_nan=False)]] = None
+    pole_latitude_deg: Optional[Annotated[float, Field(ge=-90.0, le=90.0,
+                                                        allow_inf_nan=False)]] = None
+    spin_angle_at_epoch_deg: Optional[Annotated[float, Field(ge=-360.0, le=360.0,
+                                                              allow_inf_nan=False)]] = None
 
     @field_validator("semi_axes_m")
     @classmethod
@@ -314,6 +322,7 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
         elif not Path(resolve_shape_file(s, base_dir)).is_file():
             problems.append(f"body.shape_file: file not found: {resolve_shape_file(s, base_dir)}")
     hill = s.body.frame == "hill"
+    problems += _pole_checks(s)
     if hill:
         from gnc_nodes.models.hill import HILL_ORBITS
         if s.body.orbit not in HILL_ORBITS:
@@ -476,7 +485,42 @@ def body_parameters(s: Scenario, base_dir: Path) -> dict:
             "body.density_kg_m3": b.density_kg_m3, "body.spin_period_s": b.spin_period_s,
             "body.gm_m3_s2": b.gm_m3_s2, "body.frame": b.frame, "body.orbit": b.orbit,
             "body.srp_accel_1au_m_s2": b.srp_accel_1au_m_s2,
-            "body.harmonic_degree": b.harmonic_degree}
+            "body.harmonic_degree": b.harmonic_degree,
+            # only when given: the nodes' NaN defaults mean "spin about Hill +z"
+            **{f"body.{k}": getattr(b, k) for k in POLE_KEYS if getattr(b, k) is not None}}
+
+
+#: Optional body keys of the real pole (gnc_nodes.models.body.make_body).
+POLE_KEYS = ("pole_longitude_deg", "pole_latitude_deg", "spin_angle_at_epoch_deg")
+
+
+def _pole_checks(s: Scenario) -> list[str]:
+    """The pole keys: both or neither, frame hill, a polyhedron, no ellipsoid range model."""
+    b = s.body
+    lon, lat = b.pole_longitude_deg is not None, b.pole_latitude_deg is not None
+    if not (lon or lat):
+        if b.spin_angle_at_epoch_deg is not None:
+            return ["body.spin_angle_at_epoch_deg: needs body.pole_longitude_deg and "
+                    "body.pole_latitude_deg (without a pole the body spins about Hill +z, "
+                    "aligned at t = 0)"]
+        return []
+    if lon != lat:
+        missing = "body.pole_latitude_deg" if lon else "body.pole_longitude_deg"
+        return [f"{missing}: required with "
+                f"{'body.pole_longitude_deg' if lon else 'body.pole_latitude_deg'} "
+                "(give both or neither)"]
+    problems = []
+    if b.frame != "hill":
+        problems.append("body.pole_longitude_deg: a pole orients the body in the Hill frame; "
+                        "needs body.frame 'hill' (the body-fixed frame spins about its own +z)")
+    if b.model != "polyhedron":
+        problems.append(f"body.pole_longitude_deg: needs body.model 'polyhedron' (the "
+                        f"{b.model} Hill body's C20/C22 field spins about Hill +z)")
+    if s.nodes.feature_camera is not None:
+        problems.append("nodes.feature_camera: its ellipsoid range model (and the Hill "
+                        "filter's) spins the body about Hill +z; not available with "
+                        "body.pole_longitude_deg / body.pole_latitude_deg (use centroid_camera)")
+    return problems
 
 
 class ExpandedScenario(BaseModel):
@@ -498,7 +542,10 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
                                          if k != "body.model"})
     g = s.nodes.guidance
     r0 = np.array(g.hover_point_m, float)
-    if body.shape.contains(r0[None, :])[0]:
+    # a Hill body on its real pole is not aligned with the Hill axes: test in body axes
+    r0_body = (body.to_body_frame(s.start_time_s, r0, np.zeros(3))[0]
+               if body.orientation is not None else r0)
+    if body.shape.contains(r0_body[None, :])[0]:
         raise ScenarioError(s.name, ["nodes.guidance.hover_point_m: inside the body"])
     setup = None
     if g.mode not in ("translation", "coast", "tpbvp_hover", "command_table"):
@@ -614,6 +661,9 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
             "semi_axes_m": s.body.semi_axes_m if body.model != "polyhedron" else None,
             "shape_vertices_m": (np.asarray(body.shape.vertices).tolist()
                                  if body.model == "polyhedron" else None),
+            # the real pole: R_HB at the start, for drawing the body-frame outline in Hill axes
+            **({"hill_from_body_at_start": body.hill_from_body(s.start_time_s).tolist()}
+               if body.orientation is not None else {}),
             **({"nominal_acceleration_m_s2": setup.a0_norm, "altitude_target_m": setup.h0,
                 "deadband_half_width_m": setup.gamma, "zvs_type": setup.zvs_type,
                 "thrust_m_s2": setup.thrust_max} if setup is not None else {}),

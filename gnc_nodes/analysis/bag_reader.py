@@ -429,7 +429,8 @@ class BodyData:
     gm: np.ndarray = field(default_factory=_f)                      # [m^3/s^2]
     spin_rate: np.ndarray = field(default_factory=_f)               # [rad/s] about body +z
     rotation_angle: np.ndarray = field(default_factory=_f)          # [rad]
-    orientation: np.ndarray = field(default_factory=lambda: _f(0, 4))  # body->inertial, x,y,z,w
+    # body -> flight frame, x,y,z,w (Hill frame: about Hill +z, or R_HB of the real pole)
+    orientation: np.ndarray = field(default_factory=lambda: _f(0, 4))
 
     def __len__(self):
         return len(self.t)

@@ -7,7 +7,8 @@ without data in the bag says so instead of failing.
 
 scenario_info keys used (optional): hover_point_m (3,) [m]; semi_axes_m (3,)
 [m] (ellipsoid outline) or shape_vertices_m (N, 3) [m] (polyhedron outline:
-convex hull of the projected vertices); score_after_s [s]; plus those of
+convex hull of the projected vertices, turned by hill_from_body_at_start (3, 3) when the Hill
+body has its real pole); score_after_s [s]; plus those of
 :func:`gnc_nodes.analysis.summary.delta_v_summary` for the ideal-cost line.
 """
 from __future__ import annotations
@@ -72,14 +73,17 @@ def _outline(ax, info, i, j, scale):
         ax.add_patch(Ellipse((0, 0), 2 * a[i], 2 * a[j], fc="0.85", ec="0.4", lw=1, label="body"))
     elif info.get("shape_vertices_m") is not None:
         from scipy.spatial import ConvexHull
-        p = np.asarray(info["shape_vertices_m"], float)[:, [i, j]] / scale
+        p = np.asarray(info["shape_vertices_m"], float)
+        if info.get("hill_from_body_at_start") is not None:    # body axes -> Hill axes
+            p = p @ np.asarray(info["hill_from_body_at_start"], float).T
+        p = p[:, [i, j]] / scale
         hull = ConvexHull(p)
         ax.add_patch(Polygon(p[hull.vertices], closed=True, fc="0.85", ec="0.4", lw=1, label="body"))
 
 
 def plot_trajectory(run, path, info) -> Path:
     """Trajectory in the flight frame (body-fixed, or the Hill frame with the body outline at
-    its t = 0 orientation): x-y, x-z, y-z projections (top: with body; bottom: about the hover
+    its t = 0 orientation about Hill +z, or at the start with the real pole): x-y, x-z, y-z projections (top: with body; bottom: about the hover
     point, or the mean position of a coasting run)."""
     fig = _fig(13, 8.5)
     axes = fig.subplots(2, 3)

@@ -289,6 +289,9 @@ class FrameNavigator:
             if config.gravity_model not in GRAVITY_MODELS:
                 raise ValueError(f"gravity_model {config.gravity_model!r}: expected one of "
                                  f"{', '.join(GRAVITY_MODELS)}")
+            if getattr(body, "orientation", None) is not None and "feature_camera" in self.sensors:
+                raise ValueError("sensor feature_camera: the Hill filter's ellipsoid range "
+                                 "model spins about Hill +z; not available with a body pole")
             dynamics = (body.hill_dynamics if config.gravity_model == "body"
                         else with_point_mass_gravity(body.hill_dynamics, body.gm))
             self.filter = HillFilter(config.filter_type, dynamics, body.shape,

@@ -37,8 +37,8 @@ at the centre of mass (``Polyhedron.principal_frame()``), otherwise degree-1 ter
 :class:`SphericalHarmonicGravity` has the :class:`gnc_nodes.models.gravity.GravityModel`
 interface (body frame). :class:`BodyFixedGravity` puts any body-frame gravity model into
 :class:`gnc_nodes.models.hill.HillFrameDynamics` on a body that rotates relative to the Hill
-frame (:func:`spin_about_hill_z`, or the pole/orbit rotation of
-:mod:`gnc_nodes.models.small_bodies`).
+frame (:func:`spin_about_hill_z`, or the pole/orbit rotation
+:class:`gnc_nodes.models.orientation.PoleOrientation` of the real pole).
 """
 from __future__ import annotations
 
@@ -353,7 +353,8 @@ class BodyFixedGravity(AccelerationTerm):
     """A body-frame gravity model (any GravityModel) as a Hill-frame acceleration term.
 
     rotation: callable (t, orbit) -> R_HB (3, 3) with r_Hill = R_HB r_body (e.g.
-    :func:`spin_about_hill_z`, or ``SmallBodyParameters.hill_from_body``). Acceleration
+    :func:`spin_about_hill_z`, or a :class:`gnc_nodes.models.orientation.PoleOrientation`
+    such as ``SmallBodyParameters.hill_from_body``'s). Acceleration
     R ∇U(Rᵀ r); partials ∂a/∂r = R ∂²U Rᵀ (gravity does not depend on velocity).
     """
 

@@ -589,25 +589,30 @@ def hill_orbit(name):
 
 
 def hill_dynamics_for_body(orbit, mu_m3s2, semi_axes_m, spin_rate_rad_s, srp_accel_1au_m_s2=0.0,
-                           rtol=1e-10, atol=1e-12, gravity_field=None):
+                           rtol=1e-10, atol=1e-12, gravity_field=None, orientation=None):
     """Hill-frame dynamics of a scenario body (``gnc_nodes.models.body.make_body`` frame "hill").
 
     orbit: a name in :data:`HILL_ORBITS` (its Kepler elements, epoch at perihelion); the body's
     own μ [m³/s²], ellipsoid semi-axes [m] (C20/C22) and spin rate [rad/s] replace the preset's.
 
     gravity_field: a body-frame gravity model (e.g. the spherical harmonics of a shape) used
-    instead of point mass + C20/C22: :class:`~gnc_nodes.models.harmonics.BodyFixedGravity` on
+    instead of point mass + C20/C22, as a
+    :class:`~gnc_nodes.models.harmonics.BodyFixedGravity` term; μ and semi_axes_m are then
+    unused. Its orientation R_HB(t): ``orientation`` if given — a callable (t, OrbitState) ->
+    R_HB such as :class:`~gnc_nodes.models.orientation.PoleOrientation`, the body spinning
+    about its real pole (Takahashi 2022 §2.1; Bennu's is 177° from the orbit normal) — else
     the body spinning prograde about the Hill +z at spin_rate_rad_s, aligned at t = 0
-    (:func:`~gnc_nodes.models.harmonics.spin_about_hill_z`); μ and semi_axes_m are then unused.
-    Approximation: the real pole is not the orbit normal (Bennu's is 177° from it, nearly
-    retrograde; ``SmallBodyParameters.hill_from_body`` has the thesis's orientation). Solar
-    tide and the far-field SRP along +x̂ as for the ellipsoid terms.
+    (:func:`~gnc_nodes.models.harmonics.spin_about_hill_z`). Solar tide and the far-field SRP
+    along +x̂ as for the ellipsoid terms.
     """
     preset, mu_sun = hill_orbit(orbit)
+    if orientation is not None and gravity_field is None:
+        raise ValueError("an orientation (real pole) needs a body-frame gravity_field")
     if gravity_field is not None:
         from gnc_nodes.models.harmonics import BodyFixedGravity, spin_about_hill_z
-        terms = [BodyFixedGravity(gravity_field, spin_about_hill_z(float(spin_rate_rad_s))),
-                 SolarTide(mu_sun)]
+        rotation = (orientation if orientation is not None
+                    else spin_about_hill_z(float(spin_rate_rad_s)))
+        terms = [BodyFixedGravity(gravity_field, rotation), SolarTide(mu_sun)]
         if srp_accel_1au_m_s2 > 0:
             terms.append(SolarRadiationPressure(srp_accel_1au_m_s2))
         return HillFrameDynamics(preset.orbit(0.0, mu_sun), terms, rtol, atol)

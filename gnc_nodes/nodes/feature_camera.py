@@ -30,6 +30,9 @@ class FeatureCamera(LockstepNode):
         if not hasattr(body.shape, "semi_axes"):
             raise ValueError("feature_camera: needs an ellipsoid body shape (body.semi_axes_m), "
                              f"got {type(body.shape).__name__}")
+        if body.orientation is not None:
+            raise ValueError("feature_camera: its range model spins the ellipsoid about Hill +z; "
+                             "not available with body.pole_longitude_deg / pole_latitude_deg")
         self.declare_parameter("rate_hz", 1.0 / 600.0)
         self.declare_parameter("range_sigma_m", TABLE12_ERRORS.range_sigma_m)
         self.declare_parameter("range_bias_m", TABLE12_ERRORS.range_bias_m)

@@ -19,6 +19,10 @@ BODY_PARAMETERS = {
     "body.orbit": "",                   # frame = hill: heliocentric orbit (hill.HILL_ORBITS)
     "body.srp_accel_1au_m_s2": 0.0,     # frame = hill: spacecraft SRP at 1 AU (0 = none)
     "body.harmonic_degree": 4,          # frame = hill, polyhedron: SH degree of the shape's field
+    # frame = hill, polyhedron: the real pole (ecliptic) and spin phase; NaN = spin about Hill +z
+    "body.pole_longitude_deg": float("nan"),
+    "body.pole_latitude_deg": float("nan"),
+    "body.spin_angle_at_epoch_deg": float("nan"),
 }
 
 

@@ -2,9 +2,10 @@
 
 Integrates the body-fixed two-body equations of motion of a uniformly rotating small body
 (Broschart 2006 Eq. 2.14) — or, with body.frame = hill, the spacecraft's motion in the
-asteroid's Hill frame on its heliocentric orbit (solar tide, SRP, C20/C22 on the spinning
-body; gnc_nodes.models.hill) — frame by frame with the thrust that guidance commanded for the
-frame (executed with errors), and publishes per frame: the Tick, the trajectory segment
+asteroid's Hill frame on its heliocentric orbit (solar tide, SRP, C20/C22 or the shape's
+spherical harmonics on the spinning body — about Hill +z, or about its real pole with
+body.pole_*_deg; gnc_nodes.models.hill, gnc_nodes.models.orientation) — frame by frame with
+the thrust that guidance commanded for the frame (executed with errors), and publishes per frame: the Tick, the trajectory segment
 (knots for Hermite interpolation, which the sensors sample), the thrust actually executed
 (the ΔV meter's truth), the spacecraft state at the frame end (with Jacobi constant and ΔV),
 the body state and /clock. A frame that enters the
@@ -17,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
+from scipy.spatial.transform import Rotation
 
 from gnc_msgs.msg import (BodyState, SpacecraftState, ThrustBurn, ThrustCommand, Tick,
                           Touchdown, TrajectorySegment)
@@ -163,10 +165,17 @@ class TruthSim(ClockMaster):
         body.gravity_model = self.body.model
         body.gm = self.body.gm
         body.spin_rate = self.body.spin_rate
-        # body_fixed: turned since the start; hill: body frame relative to Hill (hill.body_rotation)
-        angle = self.body.spin_rate * (t_end if self.body.frame == "hill" else t_end - self.t0)
-        body.rotation_angle = float(angle)
-        body.orientation.z, body.orientation.w = float(np.sin(angle / 2)), float(np.cos(angle / 2))
+        if self.body.orientation is not None:
+            # hill with the real pole: the spin angle about the pole and R_HB(t) (body -> Hill)
+            body.rotation_angle = float(self.body.orientation.spin_angle(t_end))
+            q = Rotation.from_matrix(self.body.hill_from_body(t_end)).as_quat()
+            (body.orientation.x, body.orientation.y, body.orientation.z,
+             body.orientation.w) = (float(c) for c in q)
+        else:
+            # body_fixed: turned since the start; hill: body frame relative to Hill (hill.body_rotation)
+            angle = self.body.spin_rate * (t_end if self.body.frame == "hill" else t_end - self.t0)
+            body.rotation_angle = float(angle)
+            body.orientation.z, body.orientation.w = float(np.sin(angle / 2)), float(np.cos(angle / 2))
         self.pub_body.publish(body)
 
         if self.touchdown is not None and final:
