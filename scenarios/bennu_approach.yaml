@@ -31,6 +31,11 @@ body:
   gm_m3_s2: 5.2                # Tab. 6.1
   harmonic_degree: 5          # the thesis's 5x5 truth field
   spin_period_s: 15444.0
+  # Bennu's real pole, J2000 ecliptic (Takahashi 2022 Tabs. 6.1/6.2, thesis §1.6 / notes §1.6:
+  # alpha_p = 69 deg, delta_p = -83 deg; 177 deg from the orbit normal, nearly retrograde): the
+  # truth field turns about it as in small_bodies.BENNU (R_HB of §2.1, spin angle 0 at t = 0)
+  pole_longitude_deg: 69.0
+  pole_latitude_deg: -83.0
   frame: hill
   orbit: bennu
   srp_accel_1au_m_s2: 1.01333e-7

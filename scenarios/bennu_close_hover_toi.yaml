@@ -10,7 +10,7 @@
 # (Algorithm 2) from the estimated C_SRP and mu when nav_filter estimates them, else nominal.
 # Start, prior and sensors as bennu_hover.yaml (E2 start, Tab. 6.4 prior, 60 deg camera every
 # 2 h, dv_meter). The thesis's fidelity split (§6.2.1): truth = 5x5 SH of the constant-density
-# shape (on the body spinning about Hill +z; the thesis uses the real pole) + the box-wing SRP of
+# shape (on the body spinning about its real pole, body.pole_*_deg, as the thesis) + the box-wing SRP of
 # the asteroid-pointing spacecraft (truth_sim srp.model box_wing); nav_filter = UKF on r, v,
 # C_SRP, R, mu with point-mass gravity and the cannonball SRP (gravity_model point_mass);
 # guidance predicts and designs on point mass + solar tide + SRP at the body's nominal mu
@@ -43,6 +43,11 @@ body:
   gm_m3_s2: 5.2                # Tab. 6.1
   harmonic_degree: 5          # the thesis's 5x5 truth field
   spin_period_s: 15444.0       # 4.29 h
+  # Bennu's real pole, J2000 ecliptic (Takahashi 2022 Tabs. 6.1/6.2, thesis §1.6 / notes §1.6:
+  # alpha_p = 69 deg, delta_p = -83 deg; 177 deg from the orbit normal, nearly retrograde): the
+  # truth field turns about it as in small_bodies.BENNU (R_HB of §2.1, spin angle 0 at t = 0)
+  pole_longitude_deg: 69.0
+  pole_latitude_deg: -83.0
   frame: hill
   orbit: bennu                 # A = 1.126 AU, E = 0.2, perihelion at t = 0 (Tab. 6.1)
   srp_accel_1au_m_s2: 1.01333e-7   # P0 (1 + 0.4) / 63 kg/m^2 (small_bodies.BENNU.spacecraft)
@@ -86,5 +91,5 @@ nodes:
     delta_t_s: 1800.0          # dt (§6.1.2): lock window 2 h + 2 dt from the camera's interval
     event_horizon_s: 345600.0  # 4 days of prediction (2-day transfers)
     toi_semi_major_axis_m: 1500.0
-    gravity_model: point_mass # §6.2.1: guidance on point mass + tide + SRP (truth: 4x4 SH)
+    gravity_model: point_mass # §6.2.1: guidance on point mass + tide + SRP (truth: 5x5 SH)
   recorder: {}

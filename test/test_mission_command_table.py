@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import assert_offline_replay_matches, fly_scenario, shape_path
+from conftest import SCENARIOS, assert_offline_replay_matches, fly_scenario, shape_path
 
 pytestmark = [pytest.mark.ros, pytest.mark.mission]
 
@@ -147,6 +147,36 @@ def test_status_timeline_in_the_bag(flown):
     after_design = [any(e["designed_at_s"] < t <= e["burn_start_s"] + 60.0 + FRAME
                         for e in _events(run)) for t in unknown]
     assert len(unknown) and all(after_design)
+
+
+def test_truth_body_turns_about_bennus_real_pole(flown):
+    """Thesis §1.6 / §2.1 (notes §1.1, §1.6): the scenario's body has Bennu's pole (69°, −83°),
+    and truth_sim publishes it: /truth/body's orientation (body → Hill, scalar-last) is the
+    offline BENNU.hill_from_body(t) and its rotation angle θ̇_p t; the truth's radial altitude
+    is measured in those body axes (the Hill-frame distance to the centre minus the shape's
+    radius along that body direction)."""
+    from scipy.spatial.transform import Rotation
+
+    from gnc_nodes.models.body import make_body, radial_altitude
+    from gnc_nodes.models.small_bodies import BENNU
+    from gnc_nodes.scenario import expand, load_scenario
+    _, _, run = flown
+    b = run.body
+    assert len(b) > 100
+    for k in np.linspace(0, len(b) - 1, 7).astype(int):
+        t = float(b.t[k])
+        expect = BENNU.hill_from_body(t, BENNU.orbit().state(t))
+        np.testing.assert_allclose(Rotation.from_quat(b.orientation[k]).as_matrix(), expect,
+                                   atol=1e-12)
+        assert b.rotation_angle[k] == pytest.approx(BENNU.orientation.spin_angle(t), rel=1e-15)
+    scenario, base = load_scenario(SCENARIOS / "bennu_close_hover_toi.yaml")
+    bp = {k.split(".", 1)[1]: v for k, v in expand(scenario, base).node_params["truth_sim"].items()
+          if k.startswith("body.") and k != "body.model"}
+    body = make_body("polyhedron", **bp)
+    tr = run.truth
+    for k in np.linspace(0, len(tr) - 1, 5).astype(int):
+        rb = BENNU.hill_from_body(tr.t[k], BENNU.orbit().state(tr.t[k])).T @ tr.r[k]
+        assert tr.altitude[k] == pytest.approx(float(radial_altitude(body, rb)[0]), rel=1e-9)
 
 
 def test_offline_replay_reproduces_the_recorded_estimates(flown):

@@ -156,6 +156,8 @@ def _command_table_scenario(tmp_path, rows) -> dict:
     """bennu_close_hover_toi.yaml on an ellipsoid (no shape file), its table in tmp_path."""
     data = yaml.safe_load((SCENARIOS / "bennu_close_hover_toi.yaml").read_text())
     data["body"].update(model="ellipsoid", semi_axes_m=[252.0, 246.0, 228.0], shape_file="")
+    for key in ("pole_longitude_deg", "pole_latitude_deg"):   # a pole needs the polyhedron
+        data["body"].pop(key)
     (tmp_path / "tables").mkdir(exist_ok=True)
     (tmp_path / "tables" / "t.yaml").write_text(yaml.safe_dump({"rows": rows}))
     data["nodes"]["guidance"]["command_table"] = "tables/t.yaml"
