@@ -99,18 +99,17 @@ class SmallBody:
     def _pole_transform(self, t, r, v, inverse):
         r2, v2 = np.atleast_2d(np.asarray(r, float)), np.atleast_2d(np.asarray(v, float))
         times = np.broadcast_to(np.asarray(t, float), (len(r2),))
-        r_out, v_out = np.empty_like(r2), np.empty_like(v2)
         orbit = self.hill_dynamics.orbit
+        rot, w = np.empty((len(r2), 3, 3)), np.empty((len(r2), 3))
         for k, tk in enumerate(times):
-            state = orbit.state(float(tk))
-            rot = self.orientation(float(tk), state)
-            w = self.orientation.angular_velocity_in_hill(float(tk), state)
-            if inverse:                          # r_b = Rᵀ r, v_b = Rᵀ (v − ω × r)
-                r_out[k] = rot.T @ r2[k]
-                v_out[k] = rot.T @ (v2[k] - np.cross(w, r2[k]))
-            else:                                # r = R r_b, v = R v_b + ω × r
-                r_out[k] = rot @ r2[k]
-                v_out[k] = rot @ v2[k] + np.cross(w, r_out[k])
+            rot[k], w[k] = self.orientation.hill_from_body_and_rate(float(tk),
+                                                                   orbit.state(float(tk)))
+        if inverse:                              # r_b = Rᵀ r, v_b = Rᵀ (v − ω × r)
+            r_out = np.einsum("kji,kj->ki", rot, r2)
+            v_out = np.einsum("kji,kj->ki", rot, v2 - np.cross(w, r2))
+        else:                                    # r = R r_b, v = R v_b + ω × r
+            r_out = np.einsum("kij,kj->ki", rot, r2)
+            v_out = np.einsum("kij,kj->ki", rot, v2) + np.cross(w, r_out)
         if np.ndim(r) == 1:
             return r_out[0], v_out[0]
         return r_out, v_out

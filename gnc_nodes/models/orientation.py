@@ -98,9 +98,14 @@ class PoleOrientation:
     def angular_velocity_in_hill(self, t, orbit_state):
         """ω_BH = θ̇_p p̂_H − Ḟ ẑ (3,) [rad/s]: the body's rotation relative to the Hill frame
         (dR_HB/dt = [ω_BH]× R_HB)."""
-        w = self.spin_rate_rad_s * self.pole_in_hill(t, orbit_state)
+        return self.hill_from_body_and_rate(t, orbit_state)[1]
+
+    def hill_from_body_and_rate(self, t, orbit_state):
+        """(R_HB (3, 3), ω_BH (3,) [rad/s]) at t from one DCM evaluation (frame transforms)."""
+        rot = self.hill_from_body(t, orbit_state)
+        w = self.spin_rate_rad_s * rot[:, 2]
         w[2] -= orbit_state.anomaly_rate_rad_s
-        return w
+        return rot, w
 
     @property
     def obliquity_rad(self):
