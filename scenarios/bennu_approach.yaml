@@ -10,12 +10,16 @@
 # UKF on r, v, C_SRP, R, mu with point-mass gravity and cannonball SRP, guidance on point mass.
 # Expected in the thesis: every run reaches the home position (the offline Monte Carlo of the
 # same check: gnc reproduce bennu-campaign --case e1).
-# Measured (gnc run, 296 s wall, 14,600x real time): 5 approach + 10 hover burns, all primary
-# events; every dV-meter reading inserted as the (dV, tau) slot's a priori and every burn
-# designed from the iterated smoother (3-5 iterations over the 61 images of each 5-day arc);
+# Measured with the truth spinning about Hill +z (before body.pole_*_deg; gnc run, 296 s wall,
+# 14,600x real time): 5 approach + 10 hover burns, all primary events; every dV-meter reading
+# inserted as the (dV, tau) slot's a priori and every burn designed from the iterated smoother
+# (3-5 iterations over the 61 images of each 5-day arc);
 # within 0.66 km of home after day 32 (the 2-day hover arcs bulge sunward); total dV 2.61 m/s;
 # position error RMS 557 m (the 1100-km approach dominates), 99.98 % inside 3 sigma; final:
 # mu -1.3 % (1 sigma 0.95 %), C_SRP +0.06 % (0.21 %), R -0.27 % (0.22 %).
+# Re-measured with the truth on the real pole (322 s wall): the same figures to the digits above
+# (15 primary burns, 0.66 km, 2.606 m/s, 556.6 m, 99.98 %, mu -1.27 % / 0.95 %, C_SRP +0.06 %,
+# R -0.27 %): from 10 km out the orientation of the 5x5 field is far below SRP and filter errors.
 name: bennu_approach
 description: Bennu E1, approach from 1100 km by Eq. 6.6 burns, then event-driven home hovering, 6 deg camera, UKF
 seed: 1
