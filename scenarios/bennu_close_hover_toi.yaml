@@ -10,17 +10,19 @@
 # (Algorithm 2) from the estimated C_SRP and mu when nav_filter estimates them, else nominal.
 # Start, prior and sensors as bennu_hover.yaml (E2 start, Tab. 6.4 prior, 60 deg camera every
 # 2 h, dv_meter). The thesis's fidelity split (§6.2.1): truth = 5x5 SH of the constant-density
-# shape (on the body spinning about its real pole, body.pole_*_deg, as the thesis) + the box-wing SRP of
-# the asteroid-pointing spacecraft (truth_sim srp.model box_wing); nav_filter = UKF on r, v,
-# C_SRP, R, mu with point-mass gravity and the cannonball SRP (gravity_model point_mass);
-# guidance predicts and designs on point mass + solar tide + SRP at the body's nominal mu
+# shape (on the body spinning about its real pole, body.pole_*_deg, as the thesis) + the
+# box-wing SRP of the asteroid-pointing spacecraft (truth_sim srp.model box_wing); nav_filter =
+# UKF on r, v, C_SRP, R, mu with point-mass gravity and the cannonball SRP (gravity_model
+# point_mass); guidance predicts and designs on point mass + solar tide + SRP at the body's
+# nominal mu
 # (thesis: circular Hill point mass; the SH model makes the -5 -> -2 km TPBVP fall back to a
 # ~1-min continuation), the TOI from the estimated C_SRP and mu. Thesis result: every run
 # completes the table, mean total delta-v 2.759 m/s (Fig. 6.15). Not in CI (~15-20 min of wall
 # time): gnc run this file. The offline Monte Carlo of the same check is
 # gnc reproduce bennu-campaign --case e2.
-# Measured (seed 6, gnc run, 1070 s wall for 162 days, 13,000x real time): table completed, 77
-# burns (the table's 77), all on their primary event, no contingency; every dV-meter reading
+# Measured with the truth spinning about Hill +z (before body.pole_*_deg; seed 6, gnc run,
+# 1070 s wall for 162 days, 13,000x real time): table completed, 77 burns (the table's 77),
+# all on their primary event, no contingency; every dV-meter reading
 # inserted as the (dV, tau) slot's a priori, every burn designed from the iterated smoother;
 # total dV 2.590 m/s (truth; -6.1 % of 2.759, inside the ±10 %); position error RMS 125 m,
 # 95.3 % inside 3 sigma; TOI at day 150.3, then 1.23-1.39 km from the centre for the last
@@ -28,6 +30,14 @@
 # 0.14 %: the box-wing truth is ~1-2 % stronger off the x-axis, the thesis's off-axis C_SRP
 # bias); mu 5.117 (truth 5.2, 1 sigma 0.26 %: the point-mass filter absorbs part of the 5x5
 # field and the SRP bias near 2 km; inside 3 sigma 48 % of the time).
+# Measured with the truth on the real pole (body.pole_*_deg; 938 s wall): table completed, 77
+# burns (76 primary, 1 contingency: row 10 repetition 4 at day 49.4, 1.1 mm/s, 1.4 h after the
+# previous hover burn), all 77 dV-meter readings inserted; total dV 2.580 m/s (-6.5 % of 2.759);
+# position error RMS 126.3 m, 95.2 % inside 3 sigma; TOI at day 147.50 (the contingency burn
+# took a repetition of row 10), then 1.34-1.67 km from the centre for the last 14.5 days; R
+# 244.0 m (1 sigma 0.25 m), C_SRP 1.021 (1 sigma 0.14 %), mu 5.126 (1 sigma 0.25 %, inside 3
+# sigma 47 %). The 5.5-day CI run at 10 km moves by only 3e-9 m/s of dV, but the slow plane
+# crossings amplify tiny accelerations: event times drift by hours from row 2 (day 11) on.
 name: bennu_close_hover_toi
 description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF on r, v, C_SRP, R, mu; box-wing truth
 seed: 6
