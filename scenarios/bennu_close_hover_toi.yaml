@@ -30,14 +30,17 @@
 # 0.14 %: the box-wing truth is ~1-2 % stronger off the x-axis, the thesis's off-axis C_SRP
 # bias); mu 5.117 (truth 5.2, 1 sigma 0.26 %: the point-mass filter absorbs part of the 5x5
 # field and the SRP bias near 2 km; inside 3 sigma 48 % of the time).
-# Measured with the truth on the real pole (body.pole_*_deg; 938 s wall): table completed, 77
-# burns (76 primary, 1 contingency: row 10 repetition 4 at day 49.4, 1.1 mm/s, 1.4 h after the
-# previous hover burn), all 77 dV-meter readings inserted; total dV 2.580 m/s (-6.5 % of 2.759);
-# position error RMS 126.3 m, 95.2 % inside 3 sigma; TOI at day 147.50 (the contingency burn
-# took a repetition of row 10), then 1.34-1.67 km from the centre for the last 14.5 days; R
-# 244.0 m (1 sigma 0.25 m), C_SRP 1.021 (1 sigma 0.14 %), mu 5.126 (1 sigma 0.25 %, inside 3
-# sigma 47 %). The 5.5-day CI run at 10 km moves by only 3e-9 m/s of dV, but the slow plane
-# crossings amplify tiny accelerations: event times drift by hours from row 2 (day 11) on.
+# Measured with the truth on the real pole (body.pole_*_deg, on main 494a1ef's filter; 918 s
+# wall): table completed, 77 burns (76 primary, 1 contingency: row 13 repetition 13 at r5, day
+# 99.6, 18 mm/s, 1.2 h after the previous hover burn), all 77 dV-meter readings inserted; total
+# dV 2.555 m/s (-7.4 % of 2.759, inside the ±10 %); position error RMS 111 m, 96.4 % inside
+# 3 sigma; TOI at day 144.6 (the contingency burn took a repetition of row 13), then
+# 1.35-1.65 km from the centre for the last 17.4 days; R 244.1 m (1 sigma 0.25 m), C_SRP 1.020
+# (1 sigma 0.14 %), mu 5.136 (1 sigma 0.26 %, inside 3 sigma 49 %). The +z figures above were
+# reproduced here at main 1d27ef4 (2.590 m/s, TOI day 150.26; with the pole on that code: 2.580
+# m/s, 1 contingency at r4, TOI day 147.5); the later filter commits were not re-run on +z.
+# The 5.5-day CI run at 10 km moves by only 3e-9 m/s of dV, but the slow plane crossings
+# amplify tiny accelerations: event times drift by hours from row 2 (day 11) on.
 name: bennu_close_hover_toi
 description: Bennu E2, Tab. 6.5 command table (close hovering, correction, TOI a = 1.5 km), centroid camera, UKF on r, v, C_SRP, R, mu; box-wing truth
 seed: 6
