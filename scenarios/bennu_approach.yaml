@@ -17,9 +17,10 @@
 # within 0.66 km of home after day 32 (the 2-day hover arcs bulge sunward); total dV 2.61 m/s;
 # position error RMS 557 m (the 1100-km approach dominates), 99.98 % inside 3 sigma; final:
 # mu -1.3 % (1 sigma 0.95 %), C_SRP +0.06 % (0.21 %), R -0.27 % (0.22 %).
-# Re-measured with the truth on the real pole (322 s wall): the same figures to the digits above
-# (15 primary burns, 0.66 km, 2.606 m/s, 556.6 m, 99.98 %, mu -1.27 % / 0.95 %, C_SRP +0.06 %,
-# R -0.27 %): from 10 km out the orientation of the 5x5 field is far below SRP and filter errors.
+# Re-measured with the truth on the real pole (on main 494a1ef, 229 s wall): the same figures
+# to the digits above (15 primary burns, 0.66 km, 2.606 m/s, 556.6 m, 99.98 %, mu -1.27 % /
+# 0.95 %, C_SRP +0.06 %, R -0.27 %): from 10 km out the orientation of the 5x5 field is far
+# below the SRP and filter errors.
 name: bennu_approach
 description: Bennu E1, approach from 1100 km by Eq. 6.6 burns, then event-driven home hovering, 6 deg camera, UKF
 seed: 1
