@@ -181,7 +181,7 @@ def test_campaign_plots_and_cli(tmp_path, capsys):
     assert bc.main(["--case", "e1", "--days", "6", "--shape", str(shape_path("bennu_1474.obj")),
                     "--plots", str(tmp_path), "--jobs", "1"]) == 0
     out = capsys.readouterr().out
-    assert "E1: 1 run(s)" in out and "reached home: 0/1" in out      # 6 days: not home yet
+    assert "E1: 1 run(s)" in out and "reached home (last 5 hover burns within 1 km): 0/1" in out  # 6 days: not home yet
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert pngs == ["e1_seed0_errors.png", "e1_seed0_timeline.png", "e1_seed0_trajectory.png"]
     assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)

@@ -73,9 +73,10 @@ def test_parse_grid_and_optimize():
     assert np.allclose(np.log10(q), [-14, -13, -12, -11, -10])     # hi/lo >= 100: log-spaced
     assert parse_optimize(["accel_noise_psd=1e-14:1e-10"]) == {"accel_noise_psd": (1e-14, 1e-10)}
     # every numeric NavigatorConfig field is tunable, including the sigma-point and H-infinity
-    # weights of the filter_type estimators
+    # weights of the filter_type estimators and the burn-slot / design-smoother settings
     assert set(TUNABLE_PARAMETERS) == {"accel_noise_psd", "gate_sigma", "ukf_alpha", "ukf_beta",
-                                       "ukf_kappa", "hinf_alpha_inf", "hinf_rho"}
+                                       "ukf_kappa", "hinf_alpha_inf", "hinf_rho",
+                                       "unmetered_burn_sigma_m_s", "smoother_rtol"}
 
 
 @pytest.mark.parametrize("items, message", [
