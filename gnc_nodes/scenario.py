@@ -19,6 +19,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from gnc_nodes import graph
+from gnc_nodes.estimation.smoother import design_smoother_problem
 from gnc_nodes.nodes.lockstep import node_seed
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
@@ -185,12 +186,9 @@ class NavFilterParams(_Strict):
         if self.initial_parameters and len(self.initial_parameters) != len(est):
             raise ValueError(f"initial_parameters: {len(self.initial_parameters)} values for "
                              f"{len(est)} estimated parameters {est} (or [] to draw them)")
-        if self.smoother_iterations == 1:
-            raise ValueError("smoother_iterations = 1 can never converge (convergence compares "
-                             "the residual RMS of two iterations): use 0 (off) or >= 2")
-        if self.smoother_iterations and not self.maneuver_slot:
-            raise ValueError("smoother_iterations > 0 needs maneuver_slot: true (the design "
-                             "smoother's arc crosses the last burn, which only the slot models)")
+        problem = design_smoother_problem(self.smoother_iterations, self.maneuver_slot)
+        if problem:
+            raise ValueError(problem)
         return self
 
 

@@ -29,7 +29,8 @@ from typing import Callable, Sequence
 import numpy as np
 from gnc_nodes.estimation.filters import as_covariance, cholesky_lower, cholesky_solve
 
-__all__ = ["Observation", "SmootherResult", "rts_smooth", "iterated_smoother"]
+__all__ = ["Observation", "SmootherResult", "rts_smooth", "iterated_smoother",
+           "design_smoother_problem"]
 
 
 @dataclass
@@ -184,3 +185,16 @@ def iterated_smoother(dynamics, x0, P0, t0: float, observations: Sequence[Observ
     result.converged = converged
     result.residual_rms = rms_history
     return result
+
+
+def design_smoother_problem(iterations: int, maneuver_slot: bool) -> str:
+    """Why nav_filter's design-smoother settings cannot work ("" if they can): one iteration
+    never converges (convergence compares two iterations' residual RMS), and the arc crosses
+    the last burn, which only the filter's burn slot models."""
+    if iterations == 1:
+        return ("smoother_iterations = 1 can never converge (convergence compares the residual "
+                "RMS of two iterations): use 0 (off) or >= 2")
+    if iterations and not maneuver_slot:
+        return ("smoother_iterations > 0 needs maneuver_slot: true (the design smoother's arc "
+                "crosses the last burn, which only the slot models)")
+    return ""

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gnc_nodes.estimation.parameter_state import PARAMETER_NAMES, with_point_mass_gravity
+from gnc_nodes.estimation.smoother import design_smoother_problem
 from gnc_nodes.flight.hover_ekf import ALTIMETER, OPTICAL, HoverEKF, Measurement
 from gnc_nodes.flight.hill_filters import (CENTROID, DELTA_V, RANGE_ANGLES, SLOT_STATE_NAMES,
                                            HillFilter)
@@ -222,12 +223,9 @@ class NavigatorConfig:
             raise ValueError(f"unmetered_burn_sigma_m_s and smoother_rtol must be > 0 and "
                              f"smoother_iterations >= 0; got {self.unmetered_burn_sigma_m_s!r}, "
                              f"{self.smoother_rtol!r}, {self.smoother_iterations!r}")
-        if self.smoother_iterations == 1:
-            raise ValueError("smoother_iterations = 1 can never converge (convergence compares "
-                             "the residual RMS of two iterations): use 0 (off) or >= 2")
-        if self.smoother_iterations and not self.maneuver_slot:
-            raise ValueError("smoother_iterations > 0 needs maneuver_slot: true (the design "
-                             "smoother's arc crosses the last burn, which only the slot models)")
+        problem = design_smoother_problem(self.smoother_iterations, self.maneuver_slot)
+        if problem:
+            raise ValueError(problem)
         if self.smoother_iterations and "centroid_camera" not in self.sensors:
             raise ValueError("smoother_iterations > 0 needs the centroid_camera sensor (the "
                              "design image is a requested centroid-camera image)")
