@@ -252,3 +252,31 @@ def test_two_concurrent_runs_do_not_hear_each_other(tmp_path):
         assert counts["/gnc/ack"] == 5 * 11  # five lockstep nodes, one ack per frame each
     a, b = (_canonical_payloads(out)["/sc1/lidar/ranges"] for out in outs)
     assert a != b  # different seeds: each bag holds its own graph's measurements
+
+
+def test_recorder_fails_cleanly_when_the_clock_master_leaves_without_a_final_tick(tmp_path):
+    """A master that disappears mid-run (its final tick never comes) must not leave the
+    recorder waiting forever (CI stop 10: a 300-s hang): it closes the bag with the frames it
+    has, names the last one and exits non-zero. The bag is read back with rosbags."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from conftest import NodeUnderTest
+    from gnc_msgs.msg import Tick
+    from gnc_nodes import graph
+    from rclpy.duration import Duration
+    params = {"topics": [f"{graph.TICK_TOPIC}|gnc_msgs/msg/Tick"],
+              "output_dir": str(tmp_path / "bag"), "lockstep_nodes": ["/sc1/lidar"],
+              "flush_timeout_s": 2.0}
+    with NodeUnderTest(tmp_path, "recorder", "/recorder", params) as n:
+        ticks = n.publisher(Tick, graph.TICK_TOPIC)
+        n.wait_ready(ticks)
+        for k in range(3):
+            ticks.publish(Tick(frame=k, t_start_s=60.0 * k, t_end_s=60.0 * (k + 1), final=False))
+        assert ticks.wait_for_all_acked(Duration(seconds=10))
+        n.node.destroy_publisher(ticks)
+        assert n.exit_code(timeout_s=30) == 1
+        assert f"stopped publishing {graph.TICK_TOPIC} after frame 2 without a final tick" in n.log()
+    with AnyReader([tmp_path / "bag"], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+        frames = [reader.deserialize(raw, c.msgtype).frame for c, _, raw in reader.messages()]
+    assert frames == [0, 1, 2]

@@ -118,7 +118,7 @@ class BagPlayer(ClockMaster):
                         final=(i == last))
             self.pub_tick.publish(tick)
             self.acknowledge_and_wait(k)
-        self.drain()
+        self.flush_publications()
 
 
 def main(args=None):

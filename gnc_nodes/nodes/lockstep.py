@@ -11,6 +11,10 @@ operating system schedules processes: the same scenario and seed give the same m
 Start-up: a node announces itself on /gnc/ready once each of its publishers has matched the
 number of subscribers the runner told it to expect (parameter ``expected_subscribers``), so
 that no message of frame 0 is lost while DDS discovery is still going on.
+
+Shut-down: a node leaves only after every reliable reader has acknowledged what it published
+(:meth:`GncNode.flush_publications`), so the last frame's messages reach the recorder even
+when it is slower than the node that sent them.
 """
 from __future__ import annotations
 
@@ -21,6 +25,7 @@ from collections import defaultdict
 
 import numpy as np
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
@@ -117,6 +122,24 @@ class GncNode(Node):
     def announce_ready(self) -> None:
         self._ready_pub.publish(self.make_ack(-1, "ready"))
 
+    def flush_publications(self, timeout_s: float = 30.0) -> None:
+        """Block until every matched reader has acknowledged everything this node published.
+
+        A sample no reader has acknowledged yet lives only in the writer's history and dies
+        with the process: on a loaded 2-core CI machine truth_sim once exited before the
+        recorder had taken the final tick, and the recorder then waited for it forever.
+        Spinning a few more times (the earlier shut-down) gives no such guarantee."""
+        deadline = time.monotonic() + timeout_s
+        late = []
+        for pub in [p._pub for p in self._counted] + [self._ready_pub]:
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(pub.topic_name)
+        if late:
+            self.get_logger().warning(
+                f"leaving with publications not acknowledged within {timeout_s:.0f} s on: "
+                + ", ".join(late))
+
 
 class ClockMaster(GncNode):
     """The master's side of the protocol (truth_sim, bag_player): waits for every node's ready
@@ -188,11 +211,6 @@ class ClockMaster(GncNode):
         self.spin_until(lambda: self.acks[frame].issuperset(self.lockstep_nodes)
                         and (also is None or also()), report, self.ack_timeout_s)
         self.acks.pop(frame, None)
-
-    def drain(self) -> None:
-        """Let the last messages leave before the process exits."""
-        for _ in range(5):
-            self.spinner.spin_once(timeout_sec=0.01)
 
 
 class LockstepNode(GncNode):
@@ -294,9 +312,7 @@ class LockstepNode(GncNode):
                 raise RuntimeError(
                     f"{self.get_fully_qualified_name()}: frame {self._next_frame} incomplete after "
                     f"{tick_timeout:.0f} s ({self.waiting_for()})")
-        # Let the last ack leave before the process exits.
-        for _ in range(5):
-            executor.spin_once(timeout_sec=0.01)
+        self.flush_publications()
 
 
 def run_node(node_cls, args=None, signal_handler_options=None) -> None:

@@ -5,7 +5,8 @@ that /gnc/tick and /gnc/ack are also decoded to follow the run: once every locks
 acknowledged the final frame and the recorded count of every topic has reached the count
 its publisher reported in that acknowledgement, the bag is closed and the node exits. On
 Ctrl-C / SIGTERM the bag is closed with what has arrived, so an interrupted run still leaves
-a readable bag. See docs/nodes.md.
+a readable bag. If the clock master leaves without its final tick having arrived, the bag is
+closed too and the node fails with the last frame it recorded. See docs/nodes.md.
 """
 from __future__ import annotations
 
@@ -46,6 +47,7 @@ class Recorder(GncNode):
         self.lockstep_nodes = {n for n in self.get_parameter("lockstep_nodes").value if n}
         self.writer = BagWriter(Path(self.get_parameter("output_dir").value))
         self.final_frame: int | None = None
+        self.last_tick_frame = -1
         self.final_acks: dict[str, Ack] = {}
         for item in self.get_parameter("topics").value:
             if not item:
@@ -61,6 +63,7 @@ class Recorder(GncNode):
             def on_tick(data: bytes):
                 write(topic, data, time.time_ns())
                 tick = deserialize_message(data, Tick)
+                self.last_tick_frame = tick.frame
                 if tick.final:
                     self.final_frame = tick.frame
             return on_tick
@@ -104,7 +107,8 @@ class Recorder(GncNode):
         executor.add_node(self)
         announced = 0.0
         started_at = time.monotonic()
-        flush_deadline = None
+        flush_deadline = master_gone_at = None
+        next_master_check = 0.0
         try:
             while not self._complete():
                 executor.spin_once(timeout_sec=0.05)
@@ -117,6 +121,19 @@ class Recorder(GncNode):
                         announced = now
                     if now - started_at > self.get_parameter("startup_timeout_s").value:
                         raise RuntimeError("no tick from the clock master within the start-up timeout")
+                elif self.final_frame is None and now > next_master_check:
+                    # throttled graph query (spin_once returns after every message)
+                    next_master_check = now + 0.5
+                    if self.count_publishers(graph.TICK_TOPIC) > 0:
+                        master_gone_at = None
+                    elif master_gone_at is None:
+                        # ticks came, then the master went away: its final tick is not coming
+                        master_gone_at = now
+                    elif now - master_gone_at > self.get_parameter("flush_timeout_s").value:
+                        raise RuntimeError(
+                            f"the clock master stopped publishing {graph.TICK_TOPIC} after frame "
+                            f"{self.last_tick_frame} without a final tick; the bag holds the "
+                            "run up to there")
                 if self.final_frame is not None:
                     if flush_deadline is None:
                         flush_deadline = now + self.get_parameter("flush_timeout_s").value

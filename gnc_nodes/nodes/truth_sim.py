@@ -285,7 +285,7 @@ class TruthSim(ClockMaster):
                 self.get_logger().warning(f"escape (|r| > {self.escape_radius_m:.0f} m) at "
                                           f"t = {self.t:.1f} s: ending the run")
             final = self.t >= t_final - 1e-9 or self.impact or escaped
-        self.drain()
+        self.flush_publications()
 
 
 def main(args=None):
