@@ -4,13 +4,15 @@
 # stated for this simulation, 12.132 h (the thesis's Itokawa value) is assumed. The truth uses
 # G = 6.674e-11 (the thesis 6.67e-11: 0.06 % in GM). IATNS without open loop, start at rest
 # 50 m above the surface along the normal over the trailing edge (lat 0, lon 135 deg), target
-# altitude sliding 50 m in 1200 s, gamma = 2 m, T_m = 60 ||a0||. truth_sim ends the run at
-# touchdown and records time, normal/tangential speed and miss distance (summary "touchdown").
+# altitude sliding 50 m in 1200 s, gamma = 2 m, T_m = 60 ||a0||, one-sided band (only the
+# lower boundary fires, the §6.6.1 sizing model; "both" also thrusts toward the body above
+# the band). truth_sim ends the run at touchdown and records time, normal/tangential speed
+# and miss distance (summary "touchdown").
 name: itokawa_sliding_descent
 description: IATNS sliding dead-band descent to touchdown on an Itokawa-like ellipsoid
 seed: 3
-duration_s: 3000.0           # ends earlier, at touchdown (about 1220 s)
-frame_length_s: 10.0         # short frames: a 4 m band crossed at ~8 cm/s
+duration_s: 3000.0           # ends earlier, at touchdown (about 1420 s)
+frame_length_s: 10.0         # short frames: the band edge is crossed at up to ~8 cm/s
 spacecraft: sc1
 frame_id: itokawa_like_fixed
 body:
@@ -49,4 +51,5 @@ nodes:
     thrust_to_gravity_ratio: 60.0
     descent_m: 50.0
     descent_duration_s: 1200.0
+    deadband_sides: lower              # fire only below h0 - gamma (§6.6.1, Eq. 6.20)
   recorder: {}

@@ -12,14 +12,24 @@ dead-band margin rate at the moving boundary, perfect continuous altimeter.
 Start points (geocentric lat, lon): equator at lon 0, 45, 90, 135, 225, 315; lat 45 at lon ±45;
 the pole. Leading edge = lon 0–90 and 180–270, trailing = 90–180 and 270–360 (notes §0).
 
-Measured with this implementation (semi-axes reading): touchdown speeds 6.1–8.4 cm/s, mean
-7.90 ± 0.66 cm/s over these 9 points — NOT the thesis' 3.24 ± 1.75 cm/s (the full-dimension
-reading, 150 × 90 × 85 m, gives 6.12 ± 2.77 cm/s, range 1.4–8.7). The touchdown speed here is set by the kinematics of a
-moving band: after a reflection at the sliding upper boundary the spacecraft moves down at ≈ 2×
-the slide rate (2 × 50/1200 = 8.3 cm/s), after one at the lower boundary at ≈ 0, and touchdown
-comes almost always on the fast leg. The item-23 mean check is therefore an ``xfail(strict)``
-that documents the gap; the checks that pass are the kinematic bound, the touchdown-miss pattern
-(leading > trailing, minimum at the pole) and the contact unit tests.
+Dead-band sides. The thesis sizes T_m (§6.6.1, Eq. 6.20) on a one-sided band: start at rest at
+h₀, lower boundary h₀ − γ, ||a₀|| downward inside, T_m − ||a₀|| upward outside; HoverSim
+offers one-sided bands (§3.2). That is the default (``deadband_sides="lower"``); the two-sided
+band (also thrusting toward the body at h₀ + γ) is kept as an option and tested here too.
+
+Measured (semi-axes reading, these 9 points; docs of the gap in test_item23_mean_impact_speed):
+* one-sided: touchdown speeds 3.3–9.2 cm/s, mean 4.54 ± 1.73 cm/s — the thesis' spread
+  (± 1.75) but a mean 1.3 cm/s above its 3.24 cm/s. Over a 61-point latitude/longitude grid
+  (|lat| ≤ 60° every 30°, lon every 30°, and the pole) the mean is 4.45 ± 1.07 cm/s; a 6-h or
+  no spin gives 5.37 / 4.63 cm/s. The speed is deterministic per point (one or two bounces in
+  the 1200 s at ||a₀|| ≈ 6–9e-5 m/s²), so the mean is set by the unknown set of start points.
+* two-sided: 6.1–8.4 cm/s, mean 7.90 ± 0.66 cm/s: after a reflection at the sliding upper
+  boundary the spacecraft moves down at ≈ 2× the slide rate (2 × 50/1200 = 8.3 cm/s), and
+  touchdown comes almost always on that fast leg (the full-dimension reading, 150 × 90 × 85 m,
+  gives 6.12 ± 2.77 cm/s).
+The item-23 mean check is therefore an ``xfail(strict)`` that documents the gap; the checks that
+pass are the energy and kinematic bounds, the touchdown-miss pattern (leading > trailing,
+minimum at the pole) and the contact unit tests.
 """
 import math
 
@@ -121,15 +131,25 @@ def body():
     return ds.itokawa_like_descent_body()                 # semi-axes 300 × 180 × 170 m, 12.132 h
 
 
-@pytest.fixture(scope="module")
-def descents(body):
+def _descents(body, sides):
     dyn, shape = body
     out = {}
     for lat, lon in POINTS:
         r0, p = ds.start_above(shape, lat, lon, 50.0)
-        su = ds.sliding_descent_setup(dyn, shape, r0)
+        su = ds.sliding_descent_setup(dyn, shape, r0, deadband_sides=sides)
         out[(lat, lon)] = (ds.run_sliding_descent(dyn, shape, su), p)
     return out
+
+
+@pytest.fixture(scope="module")
+def descents(body):
+    """The default, one-sided band (§6.6.1) from the 9 start points."""
+    return _descents(body, "lower")
+
+
+@pytest.fixture(scope="module")
+def two_sided_descents(body):
+    return _descents(body, "both")
 
 
 def test_descent_setup_matches_section_6_6_3(body):
@@ -146,32 +166,75 @@ def test_descent_setup_matches_section_6_6_3(body):
     assert a0n * su.gamma / (su.thrust_max - a0n) / su.gamma == pytest.approx(1.0 / 59.0)
 
 
-def test_every_descent_touches_down_inside_the_band(descents, body):
-    """Every start point reaches the surface between the lower boundary reaching the surface
-    (t = (50 − γ)/rate = 1152 s) and 1152 s + 4·(2γ)/rate; the altitude never leaves the band by
-    more than the overshoot w²/(2D) of a reflection at the *moving* boundary (relative speed
-    w ≤ rate + sqrt(2·1.4||a0||·2γ), deceleration D = T_m − 1.4||a0||; 1.4 bounds the growth of
-    gravity from 50 m to 0 m altitude) plus 1 cm — Eq. 6.20 (1.7 % of γ) holds only for a band at
-    rest; touchdown point within 1 mm of the surface."""
+def _band_overshoot(su):
+    """Largest excursion past a boundary reflecting at the *moving* boundary [m]: relative
+    speed w ≤ rate + sqrt(2·1.4||a0||·2γ), deceleration D = T_m − 1.4||a0|| (1.4 bounds the growth
+    of gravity from 50 m to 0 m altitude); Eq. 6.20 (1.7 % of γ) holds only for a band at rest."""
+    g = float(np.linalg.norm(su.a0))
+    w = su.rate + math.sqrt(2.0 * 1.4 * g * 2.0 * su.gamma)
+    return w * w / (2.0 * (su.thrust_max - 1.4 * g))
+
+
+def test_two_sided_descent_touches_down_inside_the_band(two_sided_descents, body):
+    """Two-sided band: every start point reaches the surface between the lower boundary reaching
+    the surface (t = (50 − γ)/rate = 1152 s) and 1152 s + 4·(2γ)/rate; the altitude never leaves
+    the band by more than the moving-boundary overshoot plus 1 cm; touchdown point within 1 mm
+    of the surface."""
     _, shape = body
-    for (lat, lon), (run, p) in descents.items():
+    for (lat, lon), (run, p) in two_sided_descents.items():
         su = run.setup
         assert run.outcome == "touchdown", (lat, lon)
         td = run.touchdown
         assert 1152.0 - 1.0 < td.t < 1152.0 + 4.0 * 2.0 * su.gamma / su.rate, (lat, lon, td.t)
-        g = float(np.linalg.norm(su.a0))
-        w = su.rate + math.sqrt(2.0 * 1.4 * g * 2.0 * su.gamma)
-        over = w * w / (2.0 * (su.thrust_max - 1.4 * g))
         dev = np.abs(run.h - run.h0)
-        assert np.max(dev) < su.gamma + over + 0.01, (lat, lon, np.max(dev), over)
+        assert np.max(dev) < su.gamma + _band_overshoot(su) + 0.01, (lat, lon, np.max(dev))
         assert abs(contact.radial_altitude(shape, td.r)) < 1e-3
 
 
-def test_impact_speed_kinematic_bound(descents):
-    """Impact speed below 2 × slide rate + free-fall speed over the band (2γ) + 5 mm/s; the
-    descent rate stays below the 0.1 m/s velocity dead-band of §6.6.3 (which the thesis uses on
-    ascent only) — so leaving it out of the descent changes nothing here."""
+def test_one_sided_descent_never_falls_through_the_lower_boundary(descents, body):
+    """One-sided band: touchdown no earlier than the lower boundary reaching the surface (1152 s,
+    less 1 s), the altitude never more than the moving-boundary overshoot plus 1 cm below
+    h₀ − γ (above the band the spacecraft falls freely: measured up to 9 m), only lower-boundary
+    burns, all thrusting away from the body; touchdown point within 1 mm of the surface."""
+    _, shape = body
     for (lat, lon), (run, p) in descents.items():
+        su = run.setup
+        assert run.outcome == "touchdown", (lat, lon)
+        assert run.touchdown.t > 1152.0 - 1.0, (lat, lon, run.touchdown.t)
+        below = run.h0 - su.gamma - run.h
+        assert np.max(below) < _band_overshoot(su) + 0.01, (lat, lon, np.max(below))
+        assert np.all(run.event_side == 1)
+        for b in run.burns:
+            assert float(np.asarray(b.acc) @ su.a0_hat) < 0.0
+        assert abs(contact.radial_altitude(shape, run.touchdown.r)) < 1e-3
+
+
+def test_one_sided_descent_only_removes_energy(descents, body):
+    """Energy (thesis §2.3, Eq. 2.15, Jacobi integral J = ½v² − V): a one-sided band only fires
+    while the spacecraft falls out of it, and each burn ends with the altitude lower than at
+    its start (it reverses the margin rate about the sliding boundary: mean ḣ = −rate < 0), so
+    the thrust (away from the body) does negative work and J never exceeds its start value
+    −V(r0). Hence the touchdown speed is at most the free-fall speed from rest at r0,
+    v ≤ sqrt(2 (V(r_td) − V(r0))); checked to 1e-9 m²/s² in J (the propagation tolerance is
+    rtol 1e-10 on ≈ 3e-3 m²/s²). Measured: touchdown at 3.3–5.0 cm/s against a free-fall
+    9.9–10.5 cm/s, and equal to it (9.15 cm/s) at (0°, 0°), the long end, where no burn fires.
+    The two-sided band breaks this bound (its upper-boundary burns push toward the body)."""
+    dyn, _ = body
+    for (lat, lon), (run, p) in descents.items():
+        j = dyn.jacobi(run.r, run.v)
+        j0 = float(dyn.jacobi(run.setup.r0, np.zeros(3)))
+        assert np.max(j) - j0 < 1e-9, (lat, lon, np.max(j) - j0)
+        td = run.touchdown
+        v_free = math.sqrt(2.0 * (float(dyn.effective_potential(td.r))
+                                  - float(dyn.effective_potential(run.setup.r0))))
+        assert td.speed <= v_free + 1e-6, (lat, lon, td.speed, v_free)
+
+
+def test_two_sided_impact_speed_kinematic_bound(two_sided_descents):
+    """Two-sided band: impact speed below 2 × slide rate + free-fall speed over the band (2γ)
+    + 5 mm/s; the descent rate stays below the 0.1 m/s velocity dead-band of §6.6.3 (which the
+    thesis uses on ascent only) — so leaving it out of the descent changes nothing here."""
+    for (lat, lon), (run, p) in two_sided_descents.items():
         su = run.setup
         g = float(np.linalg.norm(su.a0))
         bound = 2.0 * su.rate + math.sqrt(2.0 * 1.4 * g * 2.0 * su.gamma) + 0.005
@@ -179,8 +242,15 @@ def test_impact_speed_kinematic_bound(descents):
         assert run.max_descent_rate < 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="measured mean 7.90 cm/s (semi-axes reading; 6.12 cm/s "
-                   "full dimensions) vs thesis 3.24 ± 1.75 cm/s — see module docstring")
+def test_one_sided_descent_rate_below_the_velocity_deadband(descents):
+    """The one-sided descent stays below the 0.1 m/s velocity dead-band of §6.6.3 too (used by
+    the thesis on ascent only)."""
+    for (lat, lon), (run, p) in descents.items():
+        assert run.max_descent_rate < 0.1, (lat, lon, run.max_descent_rate)
+
+
+@pytest.mark.xfail(strict=True, reason="measured mean 4.54 ± 1.73 cm/s (one-sided band; 7.90 "
+                   "two-sided) vs thesis 3.24 ± 1.75 cm/s — see module docstring")
 def test_item23_mean_impact_speed(descents):
     """§6C item 23: mean impact speed over the start points within ±1 cm/s of 3.24 cm/s."""
     speeds = np.array([run.touchdown.speed for run, _ in descents.values()])
@@ -193,7 +263,8 @@ def test_item23_touchdown_miss_pattern(descents):
     (§6.6.3, Fig. 6.10), and minimal at the pole. Checked as: on the equator and at 45° latitude
     every leading-quadrant mid-longitude (45°, 225°) miss exceeds every trailing one (135°, 315°,
     −45°) by a factor > 2; the pole's miss is < 1 cm and below every other point's.
-    Measured: equator 15.5 m (leading) vs 2.1 m (trailing); 45° lat 8.7 m vs 1.8 m; pole 0.00 m."""
+    Measured (one-sided): equator 15.6 m (leading) vs 2.9 m (trailing); 45° lat 8.9 m vs 2.2 m;
+    pole 0.00 m (two-sided: 15.5 vs 2.1, 8.7 vs 1.8, 0.00)."""
     miss = {k: run.touchdown.miss_distance for k, (run, _) in descents.items()}
     for lat, lead, trail in [(0.0, (45.0, 225.0), (135.0, 315.0)), (45.0, (45.0,), (-45.0,))]:
         lo_lead = min(miss[(lat, lo)] for lo in lead)

@@ -1,8 +1,8 @@
 """Mission: the sliding dead-band descent to touchdown flown through the node graph
 (Broschart 2006 §6.6.3; notes §5.6, §6C item 23), scenario ``itokawa_sliding_descent``.
 
-IATNS without open loop, 50 m in 1200 s, γ = 2 m, T_m = 60 ||a0||, on the 300 × 180 × 170 m
-ellipsoid, from rest 50 m above (lat 0°, lon 135°). truth_sim ends the run at touchdown and
+IATNS without open loop, one-sided band, 50 m in 1200 s, γ = 2 m, T_m = 60 ||a0||, on the
+300 × 180 × 170 m ellipsoid, from rest 50 m above (lat 0°, lon 135°). truth_sim ends the run at touchdown and
 records it; the reference is the offline closed loop of :mod:`gnc_nodes.flight.descent` with
 perfect knowledge and exact thrust from the same start on the same body. Item 23's mean
 impact speed (3.24 cm/s) is not reproduced by either (see test_descent.py, strict xfail).
@@ -37,7 +37,8 @@ def offline_reference():
     setup = ds.sliding_descent_setup(body.dynamics, body.shape, g.hover_point_m,
                                      descent_m=g.descent_m, duration_s=g.descent_duration_s,
                                      gamma_m=g.deadband_half_width_m,
-                                     k_thrust=g.thrust_to_gravity_ratio)
+                                     k_thrust=g.thrust_to_gravity_ratio,
+                                     deadband_sides=g.deadband_sides)
     return ds.run_sliding_descent(body.dynamics, body.shape, setup).touchdown
 
 
@@ -61,11 +62,11 @@ def test_run_ends_at_touchdown_with_the_record(descent):
 
 
 def test_touchdown_matches_the_offline_descent(descent, offline_reference):
-    """Graph (navigated, with 1 % / 5 mrad thrust errors) against the perfect offline loop:
-    touchdown time within 20 s (1222 vs 1218 s measured), speed within 1 cm/s (8.1 vs
-    8.35 cm/s) and miss distance within 1 m (2.6 vs 2.1 m). The bounce phase at contact is what
-    navigation and execution errors move; the band kinematics bound the speed by
-    ≈ 2 × 50/1200 m/s (test_descent.py)."""
+    """Graph (navigated, with 1 % / 5 mrad thrust errors) against the perfect offline loop,
+    one-sided band: touchdown time within 20 s (1418.4 vs 1424.1 s measured), speed within
+    1 cm/s (3.48 vs 3.48 cm/s) and miss distance within 1 m (2.91 vs 2.94 m). The bounce phase
+    at contact is what navigation and execution errors move (two-sided offline: 1218 s,
+    8.35 cm/s, 2.13 m)."""
     _, _, run = descent
     td, ref = run.touchdown, offline_reference
     assert td.t == pytest.approx(ref.t, abs=20.0)

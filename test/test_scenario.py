@@ -59,6 +59,17 @@ def test_translation_legs_are_checked(tmp_path):
         load_scenario(_write(tmp_path, data))
 
 
+def test_deadband_sides_only_for_the_sliding_descent(tmp_path):
+    """A one-sided band is a sliding-descent option (Broschart §6.6.1); hovering rejects it."""
+    data = _demo()
+    data["nodes"]["guidance"]["deadband_sides"] = "lower"
+    with pytest.raises(ScenarioError, match=r"deadband_sides: only for mode 'sliding_descent'"):
+        load_scenario(_write(tmp_path, data))
+    data["nodes"]["guidance"]["deadband_sides"] = "upper"
+    with pytest.raises(ScenarioError, match=r"deadband_sides: Input should be 'lower' or 'both'"):
+        load_scenario(_write(tmp_path, data))
+
+
 def test_every_problem_is_reported_with_its_path(tmp_path):
     data = _demo()
     data["nodes"]["lidar"]["rate_hz"] = 0

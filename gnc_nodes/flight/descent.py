@@ -8,6 +8,12 @@ altitude slides down linearly in time until the spacecraft touches the surface:
 * dead-band |h(r) − h₀(t)| < γ with h₀(t) = h_start − (Δh / t_d)·t (§6.6: "varied linearly in
   time down to the surface"; §6.6.3: Δh = 50 m, t_d = 1200 s, γ = 2 m). h₀ keeps sliding at
   the same rate after t_d (below the surface) until touchdown or ``t_max_s``;
+* **one-sided by default** (``deadband_sides="lower"``): only the lower boundary h₀ − γ fires
+  (thrust away from the body), the spacecraft falls freely above it. This is the model the
+  thesis sizes T_m with (§6.6.1, Eq. 6.20: start at rest at h₀, lower boundary h₀ − γ, ||a₀||
+  downward inside, T_m − ||a₀|| upward outside) and a HoverSim option ("one-sided DB", §3.2).
+  ``"both"`` also reflects at the upper boundary h₀ + γ (thrust toward the body), which pushes
+  the spacecraft down at ≈ 2× the slide rate after each upper reflection;
 * dead-band thrust T_DB = +T_m sgn(h − h₀) â₀ (ĉ = −sgn(h − h₀) â₀ outward, T_DB = −T_m ĉ),
   â₀ the direction of the nominal acceleration at r0 (Eq. 3.9), T_m = k ||a0|| (§6.6.3: k ≈ 60;
   §6.6.1: 50–100);
@@ -55,6 +61,7 @@ __all__ = ["SlidingDescentSetup", "DescentRun", "surface_point", "start_above",
            "longitude_quadrant"]
 
 RTOL, ATOL = 1e-10, 1e-9          # as gnc_nodes.truth.propagator.propagate
+DEADBAND_SIDES = ("lower", "both")
 _ZERO3 = np.zeros(3)
 
 
@@ -64,7 +71,8 @@ class SlidingDescentSetup(NamedTuple):
     r0 (3,) [m] start (at rest, body frame); s_hat (3,) boresight; h_start [m] altitude along ŝ
     at r0; rate [m/s] descent rate of h₀ (> 0: h₀(t) = h_start − rate·t); gamma [m]; a0 (3,)
     [m/s²] nominal acceleration at r0; a0_hat (3,); thrust_max T_m [m/s²]; target (3,) [m]
-    the initial ground-track point r0 + h_start ŝ; duration_s t_d [s]; reflection mode.
+    the initial ground-track point r0 + h_start ŝ; duration_s t_d [s]; reflection mode;
+    deadband_sides "lower" (only h₀ − γ fires) or "both".
     """
     r0: np.ndarray
     s_hat: np.ndarray
@@ -77,6 +85,7 @@ class SlidingDescentSetup(NamedTuple):
     target: np.ndarray
     duration_s: float
     reflection: str
+    deadband_sides: str = "lower"
 
     def h0(self, t):
         """Target altitude h₀(t) = h_start − rate·t [m] (keeps sliding after t_d)."""
@@ -161,13 +170,16 @@ def itokawa_like_descent_body(semi_axes_m=(300.0, 180.0, 170.0), density=2300.0,
 
 # ------------------------------------------------------------------------------ set-up
 def sliding_descent_setup(dynamics, shape, r0, *, descent_m=50.0, duration_s=1200.0,
-                          gamma_m=2.0, k_thrust=60.0, boresight=None, reflection="moving"):
+                          gamma_m=2.0, k_thrust=60.0, boresight=None, reflection="moving",
+                          deadband_sides="lower"):
     """IATNS sliding descent set-up at r0 (§6.6, §6.6.3 defaults: 50 m in 1200 s, γ = 2 m,
-    T_m = 60 ||a0||). h_start is the range along ŝ (default :func:`normal_boresight`); the
-    target altitude reaches h_start − descent_m at duration_s. Raises ValueError where IATNS
-    fails (â₀ pointing away from the body, §3.4.1)."""
+    T_m = 60 ||a0||, one-sided band). h_start is the range along ŝ (default
+    :func:`normal_boresight`); the target altitude reaches h_start − descent_m at duration_s.
+    Raises ValueError where IATNS fails (â₀ pointing away from the body, §3.4.1)."""
     if reflection not in ("moving", "eq545"):
         raise ValueError(f"unknown reflection mode {reflection!r}")
+    if deadband_sides not in DEADBAND_SIDES:
+        raise ValueError(f"deadband_sides must be one of {DEADBAND_SIDES}, not {deadband_sides!r}")
     r0 = np.array(r0, float).reshape(3)
     a0 = np.asarray(dynamics.acceleration(r0, _ZERO3, _ZERO3), float)
     a0n = float(np.linalg.norm(a0))
@@ -182,7 +194,8 @@ def sliding_descent_setup(dynamics, shape, r0, *, descent_m=50.0, duration_s=120
                          "body (Broschart §3.4.1)")
     return SlidingDescentSetup(r0, s_hat, float(h_start), float(descent_m) / float(duration_s),
                                float(gamma_m), a0, a0_hat, float(k_thrust) * a0n,
-                               r0 + float(h_start) * s_hat, float(duration_s), reflection)
+                               r0 + float(h_start) * s_hat, float(duration_s), reflection,
+                               deadband_sides)
 
 
 # ------------------------------------------------------------------------------ closed loop
@@ -208,13 +221,17 @@ def run_sliding_descent(dynamics, shape, setup: SlidingDescentSetup, *, v0=None,
     def ev_upper(t, y):                      # m_up = h − h₀ − γ
         return h_of(y) - (hs - rate * t) - gam
 
+    def ev_never(t, y):                      # one-sided band: the upper boundary never fires
+        return -1.0
+
     def ev_lower(t, y):                      # m_lo = h₀ − γ − h
         return (hs - rate * t) - gam - h_of(y)
 
-    for ev in (ev_upper, ev_lower):
+    for ev in (ev_upper, ev_lower, ev_never):
         ev.terminal, ev.direction = True, 1.0
     ev_td = touchdown_event(shape)
     limits = (ev_upper, ev_lower)
+    exits = (ev_upper if setup.deadband_sides == "both" else ev_never, ev_lower)
     coast_rhs = dynamics.make_rhs(None)
 
     def margin_rate_grad(t, y, k):
@@ -242,7 +259,7 @@ def run_sliding_descent(dynamics, shape, setup: SlidingDescentSetup, *, v0=None,
     while t < t_max_s and len(ev_t) < max_events:
         if pending is None:
             arc_t, arc_y, i = coast_to_first_event(coast_rhs, t, y, t_max_s,
-                                                   [ev_upper, ev_lower, ev_td], rtol, atol,
+                                                   [*exits, ev_td], rtol, atol,
                                                    max_step)
             ts.append(arc_t)
             ys.append(arc_y)

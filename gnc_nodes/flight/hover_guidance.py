@@ -54,6 +54,7 @@ class HoverSetup(NamedTuple):
     k_thrust: float              # T_m / ||a0||
     thrust_max: float            # T_m [m/s^2]
     law: str = "gdts"            # "gdts" (GDTS w/OL, v3 axis) or "iatns" (no open loop, -a0_hat axis)
+    deadband_sides: str = "both"  # "both", or "lower": only h < h0 - gamma fires (one-sided)
 
 
 def _gradient_frame(gravity, r0):
@@ -69,23 +70,24 @@ def _gradient_frame(gravity, r0):
 
 
 def iatns_descent_setup(gravity, spin_rate, shape, r0, gamma_m=2.0, k_thrust=60.0,
-                          dynamics=None):
+                          dynamics=None, deadband_sides="lower"):
     """IATNS set-up at the descent start r0 [m] (Broschart §3.4.1, §6.6): no open loop,
     altitude along ŝ = −n̂ (normal through r0), dead-band axis v3 := −â₀ (â₀ the nominal
     acceleration direction), T_m = k ||a0||, as a :class:`HoverSetup` for :class:`HoverGuidance`;
     the geometry comes from :func:`gnc_nodes.flight.descent.sliding_descent_setup`. Defaults
-    are the §6.6.3 values. Raises ValueError where IATNS is unusable (â₀ pointing away from
+    are the §6.6.3 values, with the one-sided band of §6.6.1 (deadband_sides="lower"). Raises ValueError where IATNS is unusable (â₀ pointing away from
     the body)."""
     from gnc_nodes.flight.descent import sliding_descent_setup as descent_geometry
     if dynamics is None:
         from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
         dynamics = RotatingBodyDynamics(gravity, spin_rate)
-    d = descent_geometry(dynamics, shape, r0, gamma_m=gamma_m, k_thrust=k_thrust)
+    d = descent_geometry(dynamics, shape, r0, gamma_m=gamma_m, k_thrust=k_thrust,
+                         deadband_sides=deadband_sides)
     alphas, v1, v2, _ = _gradient_frame(gravity, d.r0)
     zvs_eig, _, zvs_type = dynamics.zvs_signature(d.r0)
     return HoverSetup(d.r0, np.zeros(3), d.a0, float(np.linalg.norm(d.a0)), alphas, v1, v2,
                       -d.a0_hat, np.asarray(zvs_eig, float), zvs_type, d.s_hat, d.h_start,
-                      d.gamma, float(k_thrust), d.thrust_max, "iatns")
+                      d.gamma, float(k_thrust), d.thrust_max, "iatns", d.deadband_sides)
 
 
 def hover_setup(gravity, spin_rate, shape, r0, gamma_m=10.0, k_thrust=80.0, dynamics=None):
@@ -228,6 +230,8 @@ class HoverGuidance:
         dh = h - h0
         hdot = meas.altitude_rate(states[:, 3:], n, su.s_hat) + self.descent_rate  # d(h - h0)/dt
         outside = np.abs(dh) >= su.gamma
+        if su.deadband_sides == "lower":
+            outside &= dh < 0.0
         outward = dh * hdot > 0.0
         hits = np.flatnonzero(outside & outward)
         if len(hits) == 0:

@@ -71,6 +71,7 @@ class Guidance(LockstepNode):
         self.declare_parameter("start_time_s", 0.0)
         self.declare_parameter("descent_m", 50.0)
         self.declare_parameter("descent_duration_s", 1200.0)
+        self.declare_parameter("deadband_sides", "lower")      # sliding_descent: lower | both
         self.declare_parameter("waypoints_m", [0.0])          # translation: x1,y1,z1,x2,...
         self.declare_parameter("leg_durations_s", [0.0])
         self.declare_parameter("phantom_iterations", 1)
@@ -116,8 +117,9 @@ class Guidance(LockstepNode):
         elif self.mode != "coast":
             setup, rate = None, 0.0
             if self.mode == "sliding_descent":
-                setup = iatns_descent_setup(body.gravity, body.spin_rate, body.shape, r0, gamma,
-                                            k_thrust, body.dynamics)
+                setup = iatns_descent_setup(
+                    body.gravity, body.spin_rate, body.shape, r0, gamma, k_thrust, body.dynamics,
+                    deadband_sides=self.get_parameter("deadband_sides").value)
                 rate = (self.get_parameter("descent_m").value
                         / self.get_parameter("descent_duration_s").value)
             self.law = HoverGuidance(body.gravity, body.spin_rate, body.shape, r0, gamma_m=gamma,
