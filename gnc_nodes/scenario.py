@@ -200,9 +200,9 @@ class GuidanceParams(_Strict):
     thrust_to_gravity_ratio: Annotated[float, Field(ge=50, le=100)] = 80.0
     descent_m: Positive = 50.0               # sliding_descent: h0 falls by this much ...
     descent_duration_s: Positive = 1200.0    # ... in this time, then keeps sliding (§6.6.3)
-    # sliding_descent: "lower" fires only below h0 - gamma (the one-sided band of §6.6.1);
-    # "both" also thrusts toward the body above h0 + gamma
-    deadband_sides: Literal["lower", "both"] = "lower"
+    # sliding_descent: "lower" (the default) fires only below h0 - gamma (the one-sided band
+    # of §6.6.1); "both" also thrusts toward the body above h0 + gamma
+    deadband_sides: Optional[Literal["lower", "both"]] = None
     waypoints_m: list[Vec3] = []             # translation: constant-thrust legs to these points
     leg_durations_s: list[Positive] = []     # one per way-point, multiples of frame_length_s
     phantom_iterations: Annotated[int, Field(ge=0, le=20)] = 1   # 1 = the thesis (Eq. 6.8)
@@ -424,7 +424,7 @@ def _semantic_checks(s: Scenario, base_dir: Path) -> list[str]:
                                 f"frame_length_s ({s.frame_length_s} s): legs start on frame boundaries")
     elif g.waypoints_m or g.leg_durations_s:
         problems.append(f"nodes.guidance.waypoints_m: only for mode 'translation' (mode is '{g.mode}')")
-    if g.mode != "sliding_descent" and "deadband_sides" in g.model_fields_set:
+    if g.mode != "sliding_descent" and g.deadband_sides is not None:
         problems.append("nodes.guidance.deadband_sides: only for mode 'sliding_descent' (mode is "
                         f"'{g.mode}'; hovering dead-bands are two-sided)")
     return problems
@@ -555,7 +555,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     if g.mode not in ("translation", "coast", "tpbvp_hover", "command_table"):
         try:
             make_setup = iatns_descent_setup if g.mode == "sliding_descent" else hover_setup
-            sides = {"deadband_sides": g.deadband_sides} if g.mode == "sliding_descent" else {}
+            sides = ({"deadband_sides": g.deadband_sides or "lower"}
+                     if g.mode == "sliding_descent" else {})
             setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
                                g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics,
                                **sides)
@@ -643,6 +644,7 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
         gp.pop("command_table")
     if gp["lock_window_s"] is None:
         gp.pop("lock_window_s")
+    gp["deadband_sides"] = g.deadband_sides or "lower"
     if g.mode == "translation":
         gp.update(waypoints_m=[float(c) for w in g.waypoints_m for c in w],
                   leg_durations_s=[float(d) for d in g.leg_durations_s])

@@ -68,6 +68,11 @@ def test_deadband_sides_only_for_the_sliding_descent(tmp_path):
     data["nodes"]["guidance"]["deadband_sides"] = "upper"
     with pytest.raises(ScenarioError, match=r"deadband_sides: Input should be 'lower' or 'both'"):
         load_scenario(_write(tmp_path, data))
+    data["nodes"]["guidance"].pop("deadband_sides")   # the stored copy of a run reloads
+    scenario, _ = load_scenario(_write(tmp_path, data))
+    stored = scenario.model_dump(by_alias=True, exclude_none=True)
+    assert "deadband_sides" not in stored["nodes"]["guidance"]
+    load_scenario(_write(tmp_path, stored))
 
 
 def test_every_problem_is_reported_with_its_path(tmp_path):

@@ -69,6 +69,11 @@ class CountedPublisher:
     def matched(self) -> int:
         return self._pub.get_subscription_count()
 
+    @property
+    def publisher(self):
+        """The underlying rclpy publisher."""
+        return self._pub
+
 
 class GncNode(Node):
     """Common parameters, counted publishers and the ready handshake."""
@@ -131,7 +136,7 @@ class GncNode(Node):
         Spinning a few more times (the earlier shut-down) gives no such guarantee."""
         deadline = time.monotonic() + timeout_s
         late = []
-        for pub in [p._pub for p in self._counted] + [self._ready_pub]:
+        for pub in [p.publisher for p in self._counted] + [self._ready_pub]:
             left = max(0.0, deadline - time.monotonic())
             if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 late.append(pub.topic_name)
