@@ -75,8 +75,8 @@ def iatns_descent_setup(gravity, spin_rate, shape, r0, gamma_m=2.0, k_thrust=60.
     altitude along ŝ = −n̂ (normal through r0), dead-band axis v3 := −â₀ (â₀ the nominal
     acceleration direction), T_m = k ||a0||, as a :class:`HoverSetup` for :class:`HoverGuidance`;
     the geometry comes from :func:`gnc_nodes.flight.descent.sliding_descent_setup`. Defaults
-    are the §6.6.3 values, with the one-sided band of §6.6.1 (deadband_sides="lower"). Raises ValueError where IATNS is unusable (â₀ pointing away from
-    the body)."""
+    are the §6.6.3 values, with the one-sided band of §6.6.1 (deadband_sides="lower"). Raises
+    ValueError where IATNS is unusable (â₀ pointing away from the body)."""
     from gnc_nodes.flight.descent import sliding_descent_setup as descent_geometry
     if dynamics is None:
         from gnc_nodes.models.rotating_frame import RotatingBodyDynamics
