@@ -401,6 +401,24 @@ def test_smoother_linear_equals_analytic_rts_and_batch():
     assert rel_err(res0.P_epoch, np.linalg.inv(normal)) <= 1e-9
 
 
+def test_a_converged_smoother_at_an_inconsistent_rms_is_not_usable():
+    """T notes §3.3: the IKF stops when the post-fit RMS stops changing, which a wrong fit can do
+    too. On the linear problem with its true models the fit is converged and usable (RMS 0.90);
+    with the process noise left out, the constant-velocity fit of the randomly accelerated truth
+    converges (RMS change < 1e-12) at RMS 5.68, far above what a consistent fit has
+    (DIVERGED_RESIDUAL_RMS = 3: P < 1e-25 for these 60 residuals), and is not usable; a caller
+    can widen the bound."""
+    from gnc_nodes.estimation.smoother import DIVERGED_RESIDUAL_RMS
+    truth, zs = simulate_linear(np.random.default_rng(9), steps=30)
+    obs = [Observation((k + 1) * DT, z, LinearMeasurement(H2), R2) for k, z in enumerate(zs)]
+    good = iterated_smoother(LinearDynamics(F2), X0_TRUE, P0_2, 0.0, obs, Q=Q2)
+    assert good.converged and good.usable() and good.residual_rms[-1] < 1.2
+    wrong = iterated_smoother(LinearDynamics(F2), X0_TRUE, P0_2, 0.0, obs, Q=None)
+    assert wrong.converged and wrong.residual_rms[-1] > 5.0 > DIVERGED_RESIDUAL_RMS
+    assert not wrong.usable()
+    assert wrong.usable(max_residual_rms=10.0)
+
+
 def test_iterated_smoother_converges_on_nonlinear_problem():
     """Check 4 (T notes §3.3: iterate the epoch reference until the post-fit residual RMS
     converges): range/az/el over 40 steps from a 100 m-off reference; converges (relative RMS

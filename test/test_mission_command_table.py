@@ -116,18 +116,20 @@ def test_requested_images_are_taken(flown):
 
 def test_each_burn_is_designed_from_the_iterated_smoother(flown):
     """§3.3 / §6.1.2 (nav_filter maneuver_slot + smoother_iterations 6): nav_filter reports one
-    converged smoother run at each burn's design image (τ − 2δt, to 1 ms), over the images
-    since the previous burn, and each ΔV reading entered the slot (the state names carry it)."""
+    converged, used smoother run at each burn's design image (τ − 2δt, to 1 ms), over the
+    images since the previous burn, at a consistent post-fit RMS (< 3, SmootherResult.usable),
+    and each ΔV reading entered the slot (the state names carry it)."""
     import re
     run_dir, _, run = flown
     log = (Path(run_dir) / "logs" / "nav_filter.log").read_text()
-    runs = [(float(t), int(n), int(k), "not converged" in rest) for t, n, k, rest in re.findall(
-        r"design smoother at t = (\d+) s: (\d+) images, (\d+) iterations, ([^\n]*)", log)]
+    runs = [(float(t), int(n), int(k), float(rms), "(" in rest) for t, n, k, rms, rest in re.findall(
+        r"design smoother at t = (\d+) s: (\d+) images, (\d+) iterations, residual RMS "
+        r"([0-9.naninf]+)([^\n]*)", log)]
     designs = [e["event_time_s"] - 2 * DT for e in _events(run)]
     assert len(runs) == len(designs) == 4
-    for (t, n_images, iterations, not_converged), t_design in zip(runs, designs):
+    for (t, n_images, iterations, rms, not_used), t_design in zip(runs, designs):
         assert abs(t - t_design) < 1.0 and n_images >= 2 and 1 <= iterations <= 6
-        assert not not_converged
+        assert not not_used and rms < 3.0
     assert run.estimates.state_names[-4:] == ["dvx", "dvy", "dvz", "tau"]
 
 

@@ -30,7 +30,14 @@ import numpy as np
 from gnc_nodes.estimation.filters import as_covariance, cholesky_lower, cholesky_solve
 
 __all__ = ["Observation", "SmootherResult", "rts_smooth", "iterated_smoother",
-           "design_smoother_problem"]
+           "design_smoother_problem", "DIVERGED_RESIDUAL_RMS"]
+
+#: Whitened post-fit residual RMS above which a converged iteration is a diverged fit, not a
+#: solution. A consistent fit has RMS ≈ 1: P(RMS > 3) for m ≥ 20 residuals is χ²_m > 9m,
+#: below 1e-25. Measured, the largest design-smoother RMS of each run: E1 0.85–0.98 (seeds
+#: 100–129), E2 0.95 and 0.97 (seeds 200, 201, box-wing truth); a Gauss-Newton divergence (E1
+#: seed 128 before the extended first pass) stalled at 14 and met the RMS-change test.
+DIVERGED_RESIDUAL_RMS = 3.0
 
 
 @dataclass
@@ -51,7 +58,7 @@ class SmootherResult:
     solution); x_filtered / P_filtered: the last forward pass; residual_rms: whitened
     post-fit residual RMS after each iteration (nonlinear models along the smoothed
     trajectory); postfit_residuals: the last iteration's residuals, one (m,) per observation;
-    converged: the RMS change fell below the tolerance.
+    converged: the RMS change fell below the tolerance (see :meth:`usable`).
     """
     times: np.ndarray
     x_smoothed: np.ndarray
@@ -62,6 +69,12 @@ class SmootherResult:
     postfit_residuals: list = field(default_factory=list)
     iterations: int = 0
     converged: bool = False
+
+    def usable(self, max_residual_rms: float = DIVERGED_RESIDUAL_RMS) -> bool:
+        """A solution to act on: converged, at a post-fit RMS a consistent fit can have (an
+        iteration can also stall at a wrong solution; :data:`DIVERGED_RESIDUAL_RMS`)."""
+        return bool(self.converged and self.residual_rms
+                    and self.residual_rms[-1] <= max_residual_rms)
 
     @property
     def x_epoch(self) -> np.ndarray:

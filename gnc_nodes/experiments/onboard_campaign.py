@@ -29,8 +29,10 @@ Carlo campaigns of 50-160 days are affordable. One run:
   from a priori 7.8 km off at the arc's end; its last iterate, 9.9 km off with σ 23 m, R and μ
   wrong by −75 % and ×18, replaced a filter 16 m off with σ 31 m, and the run never recovered).
   An IKF that has not converged in ``smoother_iterations`` gives no solution (§3.3: "iterate
-  until the RMS of post-fit residuals converges"): the filter then keeps its own estimate and
-  the burn is designed from it (``CampaignResult.smoother_converged``).
+  until the RMS of post-fit residuals converges"), and neither does one that converged at a
+  post-fit RMS no consistent fit has (``SmootherResult.usable``, above 3: an iteration that
+  stalled at a wrong solution): the filter then keeps its own estimate and the burn is
+  designed from it (``CampaignResult.smoother_converged``).
 * **guidance**: a :class:`~gnc_nodes.flight.command_table.CommandTableExecutor` walks the
   command table on the estimate: after each image it predicts the next event (− → + surface
   crossing, time trigger, backup surface or contingency) on the filter model at the current
@@ -174,7 +176,8 @@ class CampaignResult:
     wall_s: float = 0.0
     toi_radius_range_m: tuple = (float("nan"), float("nan"))
     smoother_iterations: list = None    # iterations of each design's smoother
-    smoother_converged: list = None     # did it converge (else the EKF's estimate was kept)
+    smoother_converged: list = None     # usable: converged at RMS ≤ 3 (else the EKF's was kept)
+    smoother_rms: list = None           # its last whitened post-fit residual RMS
 
     @property
     def total_dv_m_s(self) -> float:
@@ -206,6 +209,7 @@ class CampaignResult:
             "inside_3sigma_position": float(np.mean(np.abs(self.position_error_m)
                                                     <= 3.0 * self.position_sigma_m)),
             "smoother_unconverged": sum(not c for c in (self.smoother_converged or [])),
+            "smoother_rms_max": max(self.smoother_rms or [float("nan")]),
             "toi_radius_min_m": self.toi_radius_range_m[0],
             "toi_radius_max_m": self.toi_radius_range_m[1],
             "wall_s": self.wall_s,
@@ -317,7 +321,7 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
     filter_burn_pending = False                   # slot to insert before crossing τ
     burns: list[BurnRecord] = []
     failure, t_table_done = "", None
-    toi_time, radii_after_toi, iterations, converged = None, [], [], []
+    toi_time, radii_after_toi, iterations, converged, smoother_rms = None, [], [], [], []
 
     def schedule(t, role):
         nonlocal order
@@ -370,10 +374,11 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
                                         max_iterations=config.smoother_iterations,
                                         rtol=config.smoother_rtol,
                                         first_pass=config.smoother_first_pass)
-                if res.converged:            # else no IKF solution: keep the EKF's
+                if res.usable():             # else no IKF solution: keep the EKF's
                     ekf.x, ekf.P = res.x_smoothed[-1].copy(), res.P_smoothed[-1].copy()
                 iterations.append(res.iterations)
-                converged.append(res.converged)
+                converged.append(res.usable())
+                smoother_rms.append(float(res.residual_rms[-1]))
             tau = locked.time_s
             x_tau = dyn.propagate(ekf.x, t, tau)
             executor.dynamics = dyn.hill_dynamics(ekf.x)
@@ -444,4 +449,4 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
         nees=np.array(rec["nees"]), camera_fov_rad=np.array(rec["fov"]),
         wall_s=time.perf_counter() - wall0,
         toi_radius_range_m=toi_range, smoother_iterations=iterations,
-        smoother_converged=converged)
+        smoother_converged=converged, smoother_rms=smoother_rms)

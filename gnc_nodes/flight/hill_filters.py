@@ -63,8 +63,10 @@ filter behind the interface :class:`~gnc_nodes.flight.frame_navigation.FrameNavi
   of :func:`~gnc_nodes.estimation.smoother.iterated_smoother` over that arc, as the offline
   loop (:mod:`gnc_nodes.experiments.onboard_campaign`) does: with the extended first pass
   (the a priori of a multi-day arc can be far from the truth), and only if the iterations
-  converged (§3.3: iterate until the post-fit RMS converges; an unconverged IKF is no
-  solution, and the filter keeps its own estimate); ``smoother_runs`` records each;
+  converged to a consistent post-fit RMS (§3.3: iterate until the post-fit RMS converges; an
+  unconverged IKF, or one stalled at RMS > 3, is no solution
+  (:meth:`~gnc_nodes.estimation.smoother.SmootherResult.usable`), and the filter keeps its
+  own estimate); ``smoother_runs`` records each;
 * estimator: any of :func:`gnc_nodes.estimation.make_estimator` ("ekf", "ukf", "ehf", "uhf"),
   χ² innovation gate at the probability of a two-sided ``gate_sigma``-σ interval (as the
   hovering filters), invalid (NaN, non-positive sigma, innovation covariance not positive
@@ -418,7 +420,7 @@ class HillFilter(LibraryFilter):
         """Replace the state by the iterated smoother's last state over the arc."""
         t0, x0, P0, obs, thrust_free = self._arc
         run = {"t": self._t, "observations": len(obs), "iterations": 0, "converged": False,
-               "rms": math.nan, "skipped": ""}
+               "usable": False, "rms": math.nan, "skipped": ""}
         if not thrust_free:
             run["skipped"] = "open-loop thrust in the arc"
         else:
@@ -426,11 +428,11 @@ class HillFilter(LibraryFilter):
             res = iterated_smoother(arc_dynamics, x0, P0, t0, obs, Q=self.process_noise,
                                     max_iterations=self.smoother_iterations,
                                     rtol=self.smoother_rtol, first_pass="extended")
-            if res.converged:       # an unconverged IKF gives no solution (§3.3): keep ours
+            if res.usable():        # an unconverged IKF gives no solution (§3.3): keep ours
                 self.estimator.x = res.x_smoothed[-1].copy()
                 self.estimator.P = res.P_smoothed[-1].copy()
             run.update(iterations=res.iterations, converged=bool(res.converged),
-                       rms=float(res.residual_rms[-1]))
+                       usable=res.usable(), rms=float(res.residual_rms[-1]))
         self.smoother_runs.append(run)
 
     # ------------------------------------------------------------------ burn slot

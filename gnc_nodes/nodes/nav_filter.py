@@ -71,7 +71,8 @@ class NavFilter(LockstepNode):
                 self.get_logger().info(
                     f"design smoother at t = {run['t']:.0f} s: {run['observations']} images, "
                     f"{run['iterations']} iterations, residual RMS {run['rms']:.3f}"
-                    + ("" if run["converged"] else " (not converged)"))
+                    + ("" if run["usable"] else " (not converged)" if not run["converged"]
+                       else " (converged at a diverged RMS: not used)"))
         self._smoother_runs_logged = len(runs)
 
     def _estimate_msg(self, est: FrameEstimate) -> NavEstimate:
