@@ -555,8 +555,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
     if g.mode not in ("translation", "coast", "tpbvp_hover", "command_table"):
         try:
             make_setup = iatns_descent_setup if g.mode == "sliding_descent" else hover_setup
-            sides = ({"deadband_sides": g.deadband_sides or "lower"}
-                     if g.mode == "sliding_descent" else {})
+            # unset: the library's default (the one-sided band of §6.6.1)
+            sides = {"deadband_sides": g.deadband_sides} if g.deadband_sides else {}
             setup = make_setup(body.gravity, body.spin_rate, body.shape, r0,
                                g.deadband_half_width_m, g.thrust_to_gravity_ratio, body.dynamics,
                                **sides)
@@ -644,7 +644,8 @@ def expand(s: Scenario, base_dir: Path) -> ExpandedScenario:
         gp.pop("command_table")
     if gp["lock_window_s"] is None:
         gp.pop("lock_window_s")
-    gp["deadband_sides"] = g.deadband_sides or "lower"
+    if gp["deadband_sides"] is None:           # the node's default, as the library's
+        gp.pop("deadband_sides")
     if g.mode == "translation":
         gp.update(waypoints_m=[float(c) for w in g.waypoints_m for c in w],
                   leg_durations_s=[float(d) for d in g.leg_durations_s])

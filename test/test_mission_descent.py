@@ -38,7 +38,7 @@ def offline_reference():
                                      descent_m=g.descent_m, duration_s=g.descent_duration_s,
                                      gamma_m=g.deadband_half_width_m,
                                      k_thrust=g.thrust_to_gravity_ratio,
-                                     deadband_sides=g.deadband_sides or "lower")
+                                     deadband_sides=g.deadband_sides)
     return ds.run_sliding_descent(body.dynamics, body.shape, setup).touchdown
 
 

@@ -35,8 +35,8 @@ __all__ = ["Observation", "SmootherResult", "rts_smooth", "iterated_smoother",
 #: Whitened post-fit residual RMS above which a converged iteration is a diverged fit, not a
 #: solution. A consistent fit has RMS ≈ 1: P(RMS > 3) for m ≥ 20 residuals is χ²_m > 9m,
 #: below 1e-25. Measured, the largest design-smoother RMS of each run: E1 0.85–0.98 (seeds
-#: 100–129), E2 0.95 and 0.97 (seeds 200, 201, box-wing truth); a Gauss-Newton divergence (E1
-#: seed 128 before the extended first pass) stalled at 14 and met the RMS-change test.
+#: 100–149), E2 0.92–1.09 (seeds 200–210, box-wing truth); a Gauss-Newton divergence (E1 seed
+#: 128 before the extended first pass) stalled at 14 and met the RMS-change test.
 DIVERGED_RESIDUAL_RMS = 3.0
 
 

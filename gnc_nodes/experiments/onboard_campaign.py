@@ -374,10 +374,11 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
                                         max_iterations=config.smoother_iterations,
                                         rtol=config.smoother_rtol,
                                         first_pass=config.smoother_first_pass)
-                if res.usable():             # else no IKF solution: keep the EKF's
+                usable = res.usable()
+                if usable:                   # else no IKF solution: keep the EKF's
                     ekf.x, ekf.P = res.x_smoothed[-1].copy(), res.P_smoothed[-1].copy()
                 iterations.append(res.iterations)
-                converged.append(res.usable())
+                converged.append(usable)
                 smoother_rms.append(float(res.residual_rms[-1]))
             tau = locked.time_s
             x_tau = dyn.propagate(ekf.x, t, tau)

@@ -428,11 +428,12 @@ class HillFilter(LibraryFilter):
             res = iterated_smoother(arc_dynamics, x0, P0, t0, obs, Q=self.process_noise,
                                     max_iterations=self.smoother_iterations,
                                     rtol=self.smoother_rtol, first_pass="extended")
-            if res.usable():        # an unconverged IKF gives no solution (§3.3): keep ours
+            usable = res.usable()
+            if usable:              # an unconverged IKF gives no solution (§3.3): keep ours
                 self.estimator.x = res.x_smoothed[-1].copy()
                 self.estimator.P = res.P_smoothed[-1].copy()
             run.update(iterations=res.iterations, converged=bool(res.converged),
-                       usable=res.usable(), rms=float(res.residual_rms[-1]))
+                       usable=usable, rms=float(res.residual_rms[-1]))
         self.smoother_runs.append(run)
 
     # ------------------------------------------------------------------ burn slot
