@@ -17,7 +17,7 @@ from scipy.stats import chi2
 
 from gnc_nodes.analysis import scoring
 from gnc_nodes.analysis.bag_reader import TruncatedBagWarning, read_raw, read_run, topic_counts
-from gnc_nodes.analysis.summary import summarize
+from gnc_nodes.analysis.summary import burn_intervals, summarize
 from gnc_nodes.models.hovering import ideal_delta_v_per_day
 
 serialization = pytest.importorskip("rclpy.serialization")
@@ -620,6 +620,32 @@ def test_summarize(run, synthetic):
     rec = s["recording"]
     assert rec["complete"] and rec["published_minus_recorded"] == {} and not rec["bag_truncated"]
     assert summarize(run, {})["events"]["escape"] is None  # no escape radius: not evaluated
+
+
+def test_burn_intervals_join_a_burn_carried_across_a_frame_end():
+    """A burn that guidance clips at a frame end (t = 60 s) and carries into the next frame with
+    the same acceleration is one physical burn; a burn that starts at the end of another with a
+    different acceleration, or after a gap, is a burn of its own. Rows out of time order and
+    zero-duration / zero-thrust rows are handled. Exact (the join tolerance is 1e-6 s)."""
+    from types import SimpleNamespace
+    a, b = [1e-4, 0.0, 0.0], [0.0, 2e-4, 0.0]
+    rows = [  # (burn_start, burn_duration, burn_acc)
+        (60.0, 3.0, a),            # carried remainder of the burn that began at 55 s
+        (55.0, 5.0, a),            # clipped at the frame end
+        (63.0, 2.0, b),            # starts where the carried one ends, other direction
+        (100.0, 0.0, a),           # nothing commanded
+        (120.0, 4.0, [0.0] * 3),   # zero thrust
+        (130.0, 4.0, b),           # after a gap
+        (134.0 + 2e-6, 1.0, b),    # 2 µs after: a new burn
+    ]
+    start, dur, acc = (np.array(c, float) for c in zip(*rows))
+    run = SimpleNamespace(thrust=SimpleNamespace(burn_start=start, burn_duration=dur, burn_acc=acc))
+    s, e = burn_intervals(run)
+    np.testing.assert_array_equal(s, [55.0, 63.0, 130.0, 134.0 + 2e-6])
+    np.testing.assert_array_equal(e, [63.0, 65.0, 134.0, 135.0 + 2e-6])
+    empty = SimpleNamespace(thrust=SimpleNamespace(burn_start=np.zeros(0), burn_duration=np.zeros(0),
+                                                   burn_acc=np.zeros((0, 3))))
+    assert [len(x) for x in burn_intervals(empty)] == [0, 0]
 
 
 def test_summarize_impact_and_escape(run):

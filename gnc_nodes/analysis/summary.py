@@ -84,11 +84,27 @@ def _body_constants(run, info):
     return gm, w
 
 
+#: Gap [s] below which two commanded burns with the same acceleration are one physical burn.
+BURN_JOIN_TOLERANCE_S = 1e-6
+
+
 def burn_intervals(run) -> tuple[np.ndarray, np.ndarray]:
-    """(start, end) [s] of the commanded burns with non-zero duration and acceleration."""
+    """(start, end) [s] of the physical burns: commanded burns with non-zero duration and
+    acceleration, in time order, where a burn that guidance clipped at a frame end and carried
+    into the next frame (same acceleration vector, next piece starting where the last ended)
+    counts once."""
     th = run.thrust
     on = (th.burn_duration > 0) & (np.linalg.norm(th.burn_acc, axis=1) > 0)
-    return th.burn_start[on], th.burn_start[on] + th.burn_duration[on]
+    start, end, acc = th.burn_start[on], th.burn_start[on] + th.burn_duration[on], th.burn_acc[on]
+    order = np.argsort(start, kind="stable")
+    start, end, acc = start[order], end[order], acc[order]
+    if len(start) < 2:
+        return start, end
+    continues = (np.abs(start[1:] - end[:-1]) <= BURN_JOIN_TOLERANCE_S) \
+        & np.all(acc[1:] == acc[:-1], axis=1)
+    first = np.concatenate([[True], ~continues])
+    last = np.concatenate([~continues, [True]])
+    return start[first], end[last]
 
 
 def coast_frames(run) -> np.ndarray | None:
