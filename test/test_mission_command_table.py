@@ -108,8 +108,11 @@ def test_requested_images_are_taken(flown):
     shots = np.array([s.time_s for s in samples])
     labels = np.array([s.label for s in samples])
     for t, lab in req:
-        k = int(np.argmin(np.abs(shots - round(t, 9))))
-        assert abs(shots[k] - round(t, 9)) < 1e-9 and labels[k] == lab, (t, lab, labels[k])
+        # the camera takes the image at the request's time rounded to its nanosecond clock:
+        # within 0.5 ns (+ float64 resolution, 1.5e-11 s at 1.2e5 s). Not round(t, 9), which
+        # rounds the decimal digits and can land 1 ns away from the clock's rounding.
+        k = int(np.argmin(np.abs(shots - t)))
+        assert abs(shots[k] - t) < 0.6e-9 and labels[k] == lab, (t, lab, labels[k])
     assert len(shots) == 67 + len(req) and np.count_nonzero(labels == "") == 67
     assert summary["measurements"]["per_sensor"]["centroid"]["accepted"] == len(shots)
 
