@@ -212,7 +212,7 @@ class GuidanceParams(_Strict):
     # command_table (Takahashi 2022 §6.1-§6.2): the table YAML, relative to the scenario file
     command_table: str = ""
     delta_t_s: Positive = 1800.0             # δt: lock at τ − 2δt, images at τ − 2δt, τ − δt, τ + δt
-    lock_window_s: Optional[Positive] = None  # τ − t below this locks τ; None: Δt_image + 2δt
+    lock_window_s: Optional[Positive] = None  # τ − t ≤ this locks τ; None: Δt_image + 2δt
     event_horizon_s: Positive = 4 * 86400.0  # how far the prediction seeks a surface crossing
     event_step_s: Positive = 3600.0          # sign-change sampling step of the prediction
     toi_semi_major_axis_m: Positive = 1500.0  # TOI rows: geometric SMA a of Algorithm 2

@@ -452,3 +452,18 @@ def test_onboard_toi_strength_angle_at_any_point_of_bennus_orbit():
                                                              rel=1e-12)
     with pytest.raises(ValueError, match="C_SRP"):
         design_insertion_at(0.0, orbit, 1500.0, 5.2, 1.01333e-7, c_srp=0.0)
+
+
+def test_lock_rule_and_image_schedule_are_the_thesis_timing():
+    """§6.1.2: τ locks once τ − t ≤ Δt_image + 2δt (an event exactly at the window's edge locks;
+    1 ms beyond it does not), and the images around the burn are τ − 2δt (design), τ − δt (arc
+    epoch), τ + δt, with the labels the filter and the camera read. The offline campaign and
+    the frame planner both use these two functions."""
+    image, dt, t = 7200.0, 1800.0, 36000.0
+    window = image + 2 * dt
+    assert ct.lock_due(t + window, t, window)
+    assert ct.lock_due(t + 100.0, t, window)
+    assert not ct.lock_due(t + window + 1e-3, t, window)
+    assert ct.burn_image_schedule(50000.0, dt) == [(46400.0, "tau-2dt"), (48200.0, "tau-dt"),
+                                                   (51800.0, "tau+dt")]
+    assert ct.DESIGN_IMAGE_LABEL == "tau-2dt"

@@ -71,8 +71,10 @@ from gnc_nodes.estimation.parameter_state import (CSRP_INDEX, MU_INDEX, POSITION
                                                   insert_maneuver, null_maneuver_prior, pack_state,
                                                   process_noise)
 from gnc_nodes.estimation.smoother import Observation, iterated_smoother
-from gnc_nodes.flight.command_table import (CommandTable, CommandTableExecutor, EventPrediction,
-                                            load_command_table)
+from gnc_nodes.flight.command_table import (ARC_EPOCH_IMAGE_LABEL, DESIGN_IMAGE_LABEL,
+                                            POST_BURN_IMAGE_LABEL, CommandTable,
+                                            CommandTableExecutor, EventPrediction,
+                                            burn_image_schedule, load_command_table, lock_due)
 from gnc_nodes.flight.terminator_orbit import design_terminator_orbit
 from gnc_nodes.flight.tpbvp import TPBVPConvergenceError
 from gnc_nodes.models.centroid_camera import (NARROW_CAMERA, CentroidCameraModel,
@@ -82,6 +84,10 @@ from gnc_nodes.models.dv_meter import (GATES_APPROACH, NOMINAL_DV_METER, SIGMA_T
 from gnc_nodes.models.hill import AU_M, HillFrameDynamics
 
 __all__ = ["CampaignConfig", "BurnRecord", "CampaignResult", "run_campaign", "DAY_S"]
+
+#: Role in the loop below of each image of :func:`burn_image_schedule`.
+IMAGE_ROLES = {DESIGN_IMAGE_LABEL: "design", ARC_EPOCH_IMAGE_LABEL: "epoch",
+               POST_BURN_IMAGE_LABEL: "post"}
 
 DAY_S = 86400.0
 
@@ -419,15 +425,14 @@ def run_campaign(config: CampaignConfig) -> CampaignResult:
                 executor.dynamics = dyn.hill_dynamics(ekf.x)
                 cached = executor.predict(t, ekf.x[:6])
                 t_predicted = t
-            if cached is not None and cached.time_s - 2.0 * small <= next_grid + 1e-6:
+            if cached is not None and lock_due(cached.time_s, t, dt + 2.0 * small):
                 locked = cached
                 # at least the contingency delay ahead, so that the design image follows this one
                 tau = max(locked.time_s, t + executor.contingency_delay_s)
                 locked = EventPrediction(tau, locked.state, locked.source, locked.row_index,
                                          locked.repetition, locked.late)
-                schedule(tau - 2.0 * small, "design")
-                schedule(tau - small, "epoch")
-                schedule(tau + small, "post")
+                for t_image, label in burn_image_schedule(tau, small):
+                    schedule(t_image, IMAGE_ROLES[label])
                 continue
         if role == "grid" or role == "post":
             schedule(next_grid, "grid")

@@ -59,7 +59,9 @@ __all__ = ["TimeEvent", "PlaneEvent", "CoordinateEvent", "SphereEvent",
            "CommandTable", "CommandTableError", "load_command_table", "approach_target_x",
            "EventPrediction", "BurnCommand", "CommandTableExecutor",
            "TableFrameStatus", "CommandTableGuidance",
-           "DEFAULT_CONTINGENCY_DELAY_S", "DEFAULT_DELTA_T_S", "BURN_FRAME_MARGIN_S"]
+           "DEFAULT_CONTINGENCY_DELAY_S", "DEFAULT_DELTA_T_S", "BURN_FRAME_MARGIN_S",
+           "DESIGN_IMAGE_LABEL", "ARC_EPOCH_IMAGE_LABEL", "POST_BURN_IMAGE_LABEL",
+           "burn_image_schedule", "lock_due"]
 
 #: δt = 30 min, the thesis's measurement-processing margin (§6.1.2).
 DEFAULT_DELTA_T_S = 1800.0
@@ -68,6 +70,28 @@ DEFAULT_DELTA_T_S = 1800.0
 BURN_FRAME_MARGIN_S = 1.0
 #: 2.5 δt (§6.1.2, §6.2.2).
 DEFAULT_CONTINGENCY_DELAY_S = 2.5 * DEFAULT_DELTA_T_S
+
+#: Labels of the three images taken around a locked burn at τ (§6.1.2): the burn is designed
+#: from the image at τ − 2δt, the next design's smoother arc starts at τ − δt, and τ + δt is the
+#: first image after the burn.
+DESIGN_IMAGE_LABEL, ARC_EPOCH_IMAGE_LABEL, POST_BURN_IMAGE_LABEL = "tau-2dt", "tau-dt", "tau+dt"
+#: Slack of the lock comparison [s], so that an event exactly at the window's edge locks
+#: whatever the rounding of the times.
+LOCK_TOLERANCE_S = 1e-6
+
+
+def burn_image_schedule(tau_s, delta_t_s):
+    """[(time [s], label)] of the images around a burn at τ [s]: τ − 2δt, τ − δt, τ + δt."""
+    return [(tau_s - 2.0 * delta_t_s, DESIGN_IMAGE_LABEL),
+            (tau_s - delta_t_s, ARC_EPOCH_IMAGE_LABEL),
+            (tau_s + delta_t_s, POST_BURN_IMAGE_LABEL)]
+
+
+def lock_due(tau_s, t_s, lock_window_s):
+    """The thesis's lock rule (§6.1.2): at an estimate of time t [s] the predicted event τ [s] is
+    fixed for good once τ − t ≤ the lock window [s]. The thesis's window is Δt_image + 2δt: the
+    design image τ − 2δt would otherwise come before the next routine image."""
+    return tau_s - t_s <= lock_window_s + LOCK_TOLERANCE_S
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -595,8 +619,9 @@ class CommandTableGuidance:
     1. while no burn is locked or pending, predict the next event with ``executor``
        (:meth:`CommandTableExecutor.predict`) after every navigation update (the thesis's EKF
        prediction per image; between updates the cached prediction stands);
-    2. lock rule: once τ − t < ``lock_window_s`` (Δt_image + 2δt) τ is fixed for good and
-       images are requested at τ − 2δt, τ − δt and τ + δt (those later than t);
+    2. lock rule (:func:`lock_due`): once τ − t ≤ ``lock_window_s`` (Δt_image + 2δt) τ is
+       fixed for good and images are requested at τ − 2δt, τ − δt and τ + δt
+       (:func:`burn_image_schedule`; those later than t);
     3. at the first frame start t ≥ τ − 2δt the burn is designed from that estimate
        (propagated to τ by the executor's predictor; :meth:`CommandTableExecutor.execute`,
        which advances the table) and flown as a finite burn of ``burn_duration_s`` from τ
@@ -661,12 +686,10 @@ class CommandTableGuidance:
             if self.prediction is None or updated:
                 self.prediction = ex.predict(t_start, x)
             pred = self.prediction
-            if pred.time_s - t_start < self.lock_window_s:
+            if lock_due(pred.time_s, t_start, self.lock_window_s):
                 self.locked, self.prediction = pred, None
-                tau, dt = pred.time_s, self.delta_t_s
-                requests = [(t, label) for t, label in ((tau - 2 * dt, "tau-2dt"),
-                                                        (tau - dt, "tau-dt"), (tau + dt, "tau+dt"))
-                            if t > t_start]
+                requests = [(t, label) for t, label in
+                            burn_image_schedule(pred.time_s, self.delta_t_s) if t > t_start]
         just_designed = False
         if self.locked is not None and t_start >= self.locked.time_s - 2 * self.delta_t_s - 1e-6:
             lock = self.locked

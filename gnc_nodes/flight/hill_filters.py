@@ -89,6 +89,7 @@ from gnc_nodes.estimation.parameter_state import (PARAMETER_NAMES, ManeuverSlotD
                                                   parameter_dynamics_from_hill)
 from gnc_nodes.estimation.smoother import Observation, iterated_smoother
 from gnc_nodes.models.dv_meter import SIGMA_TAU_S
+from gnc_nodes.flight.command_table import DESIGN_IMAGE_LABEL  # the burn-design image (τ − 2δt)
 from gnc_nodes.flight.hover_ekf import FilterStats, Measurement, UpdateResult
 from gnc_nodes.flight.hover_filters import LibraryFilter, OpticalModel, gate_probability
 from gnc_nodes.estimation.models import MeasurementBase
@@ -110,8 +111,6 @@ CENTROID = "centroid"
 #: burn time τ s, its σ_τ s] (7,; the first five are enough without the slot), sigma σ_ΔV per
 #: axis [m/s]; fused as an a priori replacement, not a measurement update
 DELTA_V = "delta_v"
-#: label of the image guidance requests for the burn design (τ − 2δt, Takahashi 2022 §6.1.2)
-DESIGN_IMAGE_LABEL = "tau-2dt"
 #: names of the slot's state elements (after [r, v] and the parameters)
 SLOT_STATE_NAMES = ("dvx", "dvy", "dvz", "tau")
 
