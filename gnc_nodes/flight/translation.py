@@ -52,6 +52,7 @@ from gnc_nodes.models.thrust import Burn, ThrustSchedule
 
 __all__ = [
     "transfer_matrices", "linear_path", "constant_thrust", "constant_thrust_eq62",
+    "velocity_for_thrust",
     "linearization_error", "phantom_target_translation", "free_drop_initial_state",
     "free_drop_from_velocity", "TranslationSolution", "PathError", "Leg", "plan_waypoints",
     "legs_schedule", "WaypointGuidance",
@@ -138,6 +139,20 @@ def constant_thrust(dynamics, r0, v0, r_target, t_f):
     thrust, v_f = _solve_thrust(a, f0, np.r_[r0, v0], r_target, float(t_f))
     return TranslationSolution(thrust, v_f, r_target.copy(), r_target.copy(), r0, v0, float(t_f),
                                np.zeros(6), 0, 0.0)
+
+
+def velocity_for_thrust(dynamics, r0, r_target, thrust, t_f):
+    """Inverse of :func:`constant_thrust` (v0 → T): the start velocity ṙ0 (3,) [m/s] with which
+    the constant thrust (3,) [m/s²] reaches r_target from r0 in t_f [s] in the linear model at
+    r0. Eq. 5.43, r(t_f) = Φ_rr r0 + Φ_rv ṙ0 + Γ_r (T + f0), is linear in ṙ0; needs Φ_rv
+    invertible (true for t_f > 0 away from resonances). Used to recover a start velocity a
+    publication states only loosely from the thrust it prints (Broschart 2006 §6.5)."""
+    r0 = np.asarray(r0, float).reshape(3)
+    a, f0 = _model(dynamics, r0)
+    phi, gam = transfer_matrices(a, float(t_f))
+    rhs = np.asarray(r_target, float).reshape(3) - phi[:3, :3] @ r0 \
+        - gam[:3] @ (np.asarray(thrust, float).reshape(3) + f0)
+    return np.linalg.solve(phi[:3, 3:], rhs)
 
 
 def constant_thrust_eq62(dynamics, r0, v0, r_target, t_f):
