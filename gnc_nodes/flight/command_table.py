@@ -93,6 +93,7 @@ def lock_due(tau_s, t_s, lock_window_s):
     design image τ − 2δt would otherwise come before the next routine image."""
     return tau_s - t_s <= lock_window_s + LOCK_TOLERANCE_S
 
+
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
