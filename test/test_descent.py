@@ -20,9 +20,13 @@ band (also thrusting toward the body at h₀ + γ) is kept as an option and test
 Measured (semi-axes reading, these 9 points; docs of the gap in test_item23_mean_impact_speed):
 * one-sided: touchdown speeds 3.3–9.2 cm/s, mean 4.54 ± 1.73 cm/s — the thesis' spread
   (± 1.75) but a mean 1.3 cm/s above its 3.24 cm/s. Over a 61-point latitude/longitude grid
-  (|lat| ≤ 60° every 30°, lon every 30°, and the pole) the mean is 4.45 ± 1.07 cm/s; a 6-h or
-  no spin gives 5.37 / 4.63 cm/s. The speed is deterministic per point (one or two bounces in
-  the 1200 s at ||a₀|| ≈ 6–9e-5 m/s²), so the mean is set by the unknown set of start points.
+  (|lat| ≤ 60° every 30°, lon every 30°, and the pole) the mean is 4.45 ± 1.07 cm/s, over a
+  regular 15° grid (312 points) 4.67 ± 1.20 cm/s; a 6-h or no spin gives 5.37 / 4.63 cm/s; the
+  full-dimension reading (150 × 90 × 85 m) 6.52 ± 0.29 cm/s; the normal component alone 4.34;
+  holding h₀ at the surface (or at γ) after 1200 s changes nothing (no point meets the band
+  again). The speed is deterministic per point (at most one bounce in the 1200 s at ||a₀|| ≈
+  6–9e-5 m/s², the long-axis tip none: 9.15 cm/s), so the mean is set by the start points,
+  which the thesis does not list.
 * two-sided: 6.1–8.4 cm/s, mean 7.90 ± 0.66 cm/s: after a reflection at the sliding upper
   boundary the spacecraft moves down at ≈ 2× the slide rate (2 × 50/1200 = 8.3 cm/s), and
   touchdown comes almost always on that fast leg (the full-dimension reading, 150 × 90 × 85 m,
