@@ -6,13 +6,14 @@
 # (geocentric latitude / longitude, altitude along the radius) on the 1474-vertex Eros model
 # (the thesis used an 809-vertex model, which is not available).
 # Start velocity: the thesis says only "about 70 % of orbital speed (3 m/s retrograde in the
-# body-fixed frame)", but it prints the leg's thrust T = [-0.557, 4.259, -2.542] mN/kg, and
-# T is linear in the start velocity (Eq. 5.43). The velocity below is the one T implies
-# (flight.translation.velocity_for_thrust; test_translation checks it): 3.01 m/s, so the
-# stated 3 m/s, retrograde, descending at 23.5 deg. With it the graph reproduces the
-# thesis's normal and tangential touchdown speeds and way-point miss within 5 %; the
-# horizontal reading (-3 m/s along z x r_hat: [2.9708, -0.41752, 0]) gives a 1.7x tangential
-# speed and T = [-1.01, 3.39, -1.82] mN/kg.
+# body-fixed frame)", but it prints the leg's corrected thrust (Eqs. 6.2 + 6.8)
+# T = [-0.557, 4.259, -2.542] mN/kg, which fixes the start velocity (Eq. 5.43 is linear in it).
+# The velocity below is the one T implies (flight.translation.velocity_for_thrust with one
+# phantom iteration, as guidance flies; test_translation checks it): 2.97 m/s, so the stated
+# 3 m/s, retrograde, descending at 22 deg. With it the graph reproduces the thesis's
+# tangential and total touchdown speed within 5 %; the horizontal reading (-3 m/s along
+# z x r_hat: [2.9708, -0.41752, 0]) gives a 1.7x tangential speed and
+# T = [-1.01, 3.39, -1.82] mN/kg.
 # Execution errors are off (the thesis's nominal case); the filter starts 1 m / 1 mm/s from
 # the truth.
 #   gnc run scenarios/eros_descent.yaml --set body.shape_file=/path/to/eros_1474.obj
@@ -31,7 +32,7 @@ body:
   spin_period_s: 18972.0     # 5.27 h
 initial_state:
   offset_m: [0.0, 0.0, 0.0]
-  velocity_m_s: [2.602, -1.3096, 0.7621]  # implied by the printed thrust (above)
+  velocity_m_s: [2.6051, -1.18996, 0.78698]  # implied by the printed thrust (above)
 score_after_s: 600.0
 nodes:
   truth_sim:

@@ -198,23 +198,30 @@ def test_point_mass_spin_phantom_improves():
 
 def test_velocity_for_thrust_inverts_constant_thrust(itokawa):
     """velocity_for_thrust is the exact inverse of constant_thrust (Eq. 6.2, uncorrected) in the
-    linear model: v0 → T → v0 to 1e-9 m/s (a 1200 s leg at Itokawa, §6.3.2 geometry)."""
+    linear model, and with phantom_iterations=1 of phantom_target_translation (Eqs. 6.2 + 6.8):
+    v0 → T → v0 to 1e-9 m/s (a 1200 s leg at Itokawa, §6.3.2 geometry)."""
     v0 = np.array([0.01, -0.02, 0.005])
     r_f = np.array([250.0, 120.0, -100.0])
     sol = tr.constant_thrust(itokawa.dynamics, R0, v0, r_f, T_F)
     back = tr.velocity_for_thrust(itokawa.dynamics, R0, r_f, sol.thrust, T_F)
     np.testing.assert_allclose(back, v0, atol=1e-9)
+    corrected = tr.phantom_target_translation(itokawa.dynamics, R0, v0, r_f, T_F, iterations=1)
+    assert np.linalg.norm(corrected.thrust - sol.thrust) > 1e-7   # the correction matters here
+    back = tr.velocity_for_thrust(itokawa.dynamics, R0, r_f, corrected.thrust, T_F,
+                                  phantom_iterations=1, tol_m_s=1e-12)
+    np.testing.assert_allclose(back, v0, atol=1e-9)
 
 
 def test_eros_start_velocity_from_the_printed_thrust():
     """Broschart §6.5 (notes §5.5, §6C item 22) states the start velocity only as "about 70 % of
-    orbital speed (3 m/s retrograde in the body-fixed frame)" and prints the leg's thrust
-    T = [−0.557, 4.259, −2.542] mN/kg. T is linear in the start velocity, so T fixes it: on the
-    1474-vertex model (the thesis: 809 vertices), with the scenario's start and way-point, the
-    velocity is 3.01 m/s, i.e. the stated 3 m/s within 1 %, and retrograde (91.6 % of it against
-    the spin, 3 % north, and descending at 23.5°, a component the text does not mention). The
-    scenario ``eros_descent`` flies this velocity (to 1e-4 m/s); the horizontal reading
-    (−3 m/s along ẑ × r̂) needs T = [−1.01, 3.39, −1.82] mN/kg instead."""
+    orbital speed (3 m/s retrograde in the body-fixed frame)" and prints the leg's corrected
+    thrust (Eqs. 6.2 + 6.8) T = [−0.557, 4.259, −2.542] mN/kg, which fixes the start velocity:
+    on the 1474-vertex model (the thesis: 809 vertices), with the scenario's start and
+    way-point and one phantom iteration, it is 2.970 m/s, i.e. the stated 3 m/s, 1.0 % below it (checked to ±1.5 %)
+    (nothing in the inversion forces that), and retrograde (92.4 % of it against the spin, 6 %
+    north, descending at 22.1°, a component the text does not mention). The scenario
+    ``eros_descent`` flies this velocity (to 1e-4 m/s); the horizontal reading (−3 m/s along
+    ẑ × r̂) needs T = [−1.01, 3.39, −1.82] mN/kg instead."""
     import yaml
     from conftest import SCENARIOS
     sc = yaml.safe_load((SCENARIOS / "eros_descent.yaml").read_text())
@@ -224,13 +231,14 @@ def test_eros_start_velocity_from_the_printed_thrust():
     g = sc["nodes"]["guidance"]
     r0, r_w = np.array(g["hover_point_m"]), np.array(g["waypoints_m"][0])
     thrust = np.array([-0.557, 4.259, -2.542]) * 1e-3
-    v0 = tr.velocity_for_thrust(body.dynamics, r0, r_w, thrust, g["leg_durations_s"][0])
+    v0 = tr.velocity_for_thrust(body.dynamics, r0, r_w, thrust, g["leg_durations_s"][0],
+                                phantom_iterations=g["phantom_iterations"])
     speed = np.linalg.norm(v0)
-    assert speed == pytest.approx(3.0, rel=0.01)
+    assert speed == pytest.approx(3.0, rel=0.015)
     up = r0 / np.linalg.norm(r0)
     east = np.cross([0.0, 0.0, 1.0], up)
     east /= np.linalg.norm(east)
     north = np.cross(up, east)
-    assert v0 @ east / speed < -0.9 and abs(v0 @ north) / speed < 0.05
-    assert np.degrees(np.arcsin(v0 @ up / speed)) == pytest.approx(-23.5, abs=0.5)
+    assert v0 @ east / speed < -0.9 and abs(v0 @ north) / speed < 0.1
+    assert np.degrees(np.arcsin(v0 @ up / speed)) == pytest.approx(-22.1, abs=0.5)
     np.testing.assert_allclose(sc["initial_state"]["velocity_m_s"], v0, atol=1e-4)

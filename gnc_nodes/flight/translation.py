@@ -141,18 +141,39 @@ def constant_thrust(dynamics, r0, v0, r_target, t_f):
                                np.zeros(6), 0, 0.0)
 
 
-def velocity_for_thrust(dynamics, r0, r_target, thrust, t_f):
-    """Inverse of :func:`constant_thrust` (v0 → T): the start velocity ṙ0 (3,) [m/s] with which
-    the constant thrust (3,) [m/s²] reaches r_target from r0 in t_f [s] in the linear model at
-    r0. Eq. 5.43, r(t_f) = Φ_rr r0 + Φ_rv ṙ0 + Γ_r (T + f0), is linear in ṙ0; needs Φ_rv
-    invertible (true for t_f > 0 away from resonances). Used to recover a start velocity a
-    publication states only loosely from the thrust it prints (Broschart 2006 §6.5)."""
+def velocity_for_thrust(dynamics, r0, r_target, thrust, t_f, phantom_iterations=0,
+                        tol_m_s=1e-9, max_iterations=50):
+    """The start velocity ṙ0 (3,) [m/s] for which the constant-thrust solution from r0 to
+    r_target in t_f [s] is ``thrust`` (3,) [m/s²]: the inverse of :func:`constant_thrust`
+    (phantom_iterations = 0) or of :func:`phantom_target_translation` with that many phantom
+    iterations (the thrust a publication prints after its Eq. 6.8 correction).
+
+    Eq. 5.43, r(t_f) = Φ_rr r0 + Φ_rv ṙ0 + Γ_r (T + f0), is linear in ṙ0 for a given aim point;
+    with the correction the aim (the phantom target) depends on ṙ0, so the aim and ṙ0 are
+    iterated to a fixed point (|Δṙ0| ≤ tol_m_s; the phantom moves by metres per m/s, so this
+    contracts fast). Needs Φ_rv invertible (t_f > 0 away from resonances). Raises
+    RuntimeError if it does not converge in max_iterations. Used to recover a start velocity
+    a publication states only loosely from the thrust it prints (Broschart 2006 §6.5)."""
     r0 = np.asarray(r0, float).reshape(3)
+    r_target = np.asarray(r_target, float).reshape(3)
+    thrust = np.asarray(thrust, float).reshape(3)
     a, f0 = _model(dynamics, r0)
     phi, gam = transfer_matrices(a, float(t_f))
-    rhs = np.asarray(r_target, float).reshape(3) - phi[:3, :3] @ r0 \
-        - gam[:3] @ (np.asarray(thrust, float).reshape(3) + f0)
-    return np.linalg.solve(phi[:3, 3:], rhs)
+
+    def solve(aim):
+        return np.linalg.solve(phi[:3, 3:], aim - phi[:3, :3] @ r0 - gam[:3] @ (thrust + f0))
+
+    v0 = solve(r_target)
+    if phantom_iterations <= 0:
+        return v0
+    for _ in range(int(max_iterations)):
+        aim = phantom_target_translation(dynamics, r0, v0, r_target, t_f,
+                                         iterations=phantom_iterations).r_aim
+        v_new = solve(aim)
+        if np.linalg.norm(v_new - v0) <= tol_m_s:
+            return v_new
+        v0 = v_new
+    raise RuntimeError(f"velocity_for_thrust: no fixed point within {max_iterations} iterations")
 
 
 def constant_thrust_eq62(dynamics, r0, v0, r_target, t_f):
